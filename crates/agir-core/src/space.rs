@@ -1,0 +1,422 @@
+//! Action and observation spaces, after the action taxonomy of the thesis (ch. 2.1).
+//!
+//! - discrete index: one of `n` actions (MiniGrid's 7 actions, ForbiddenRooms' 15);
+//! - vectorial (multi-discrete): one index per component, e.g. a verb and an object;
+//! - continuous bounded: a real vector inside a box;
+//! - hybrid / parametrised: a discrete action together with the continuous parameters of that
+//!   action (Masson et al. 2016), each discrete action having its own parameter box.
+
+use rand::Rng;
+use thiserror::Error;
+
+/// Why an action does not belong to a space, or a space is ill-formed.
+#[derive(Debug, Error, PartialEq)]
+pub enum SpaceError {
+    /// The action's kind does not match the space's kind.
+    #[error("a {action} action was given to a {space} action space")]
+    KindMismatch {
+        /// The kind of the action that was given.
+        action: &'static str,
+        /// The kind of the space.
+        space: &'static str,
+    },
+    /// A discrete index (or a component of one) is out of range.
+    #[error("action index {index} is out of range: the space has {n} choices (valid: 0..{n})")]
+    OutOfRange {
+        /// The index given.
+        index: u64,
+        /// The number of choices.
+        n: u64,
+    },
+    /// The action has the wrong number of components.
+    #[error("the action has {got} components but the space has {expected}")]
+    WrongLength {
+        /// Components expected.
+        expected: usize,
+        /// Components given.
+        got: usize,
+    },
+    /// A continuous component lies outside its bounds (or is not finite).
+    #[error("component {component} = {value} is outside [{low}, {high}]")]
+    OutOfBounds {
+        /// Which component.
+        component: usize,
+        /// Its value.
+        value: f32,
+        /// Lower bound.
+        low: f32,
+        /// Upper bound.
+        high: f32,
+    },
+    /// A space was built with invalid parameters.
+    #[error("invalid space: {0}")]
+    Invalid(String),
+}
+
+/// An action of any kind of the taxonomy.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// An index into a discrete space.
+    Discrete(u32),
+    /// One index per component of a multi-discrete space.
+    MultiDiscrete(Vec<u32>),
+    /// A point of a continuous box.
+    Continuous(Vec<f32>),
+    /// A discrete action and its continuous parameters.
+    Hybrid {
+        /// The discrete action.
+        index: u32,
+        /// Its parameters, inside that action's box.
+        params: Vec<f32>,
+    },
+}
+
+impl Action {
+    fn kind(&self) -> &'static str {
+        match self {
+            Action::Discrete(_) => "discrete",
+            Action::MultiDiscrete(_) => "multi-discrete",
+            Action::Continuous(_) => "continuous",
+            Action::Hybrid { .. } => "hybrid",
+        }
+    }
+}
+
+/// A bounded box of real vectors: `low[i] <= x[i] <= high[i]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bounds {
+    /// Lower bounds, one per component.
+    pub low: Vec<f32>,
+    /// Upper bounds, one per component.
+    pub high: Vec<f32>,
+}
+
+impl Bounds {
+    /// A box; every bound must be finite and `low <= high`.
+    pub fn new(low: Vec<f32>, high: Vec<f32>) -> Result<Bounds, SpaceError> {
+        if low.len() != high.len() {
+            return Err(SpaceError::Invalid(format!(
+                "{} lower bounds but {} upper bounds",
+                low.len(),
+                high.len()
+            )));
+        }
+        for (i, (l, h)) in low.iter().zip(&high).enumerate() {
+            if !l.is_finite() || !h.is_finite() || l > h {
+                return Err(SpaceError::Invalid(format!(
+                    "component {i}: bounds [{l}, {h}] must be finite with low <= high"
+                )));
+            }
+        }
+        Ok(Bounds { low, high })
+    }
+
+    fn contains(&self, x: &[f32]) -> Result<(), SpaceError> {
+        if x.len() != self.low.len() {
+            return Err(SpaceError::WrongLength {
+                expected: self.low.len(),
+                got: x.len(),
+            });
+        }
+        for (i, &v) in x.iter().enumerate() {
+            let (low, high) = (self.low[i], self.high[i]);
+            if !(v >= low && v <= high) {
+                return Err(SpaceError::OutOfBounds {
+                    component: i,
+                    value: v,
+                    low,
+                    high,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec<f32> {
+        self.low
+            .iter()
+            .zip(&self.high)
+            .map(|(&l, &h)| if l == h { l } else { rng.random_range(l..=h) })
+            .collect()
+    }
+}
+
+/// An action space of the thesis' taxonomy.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ActionSpace {
+    /// `n` actions indexed `0..n`.
+    Discrete {
+        /// Number of actions.
+        n: u32,
+    },
+    /// A vector of indices, component `i` in `0..nvec[i]`.
+    MultiDiscrete {
+        /// Number of choices of each component.
+        nvec: Vec<u32>,
+    },
+    /// A real vector in a box.
+    Continuous(Bounds),
+    /// A discrete action `k` with parameters in `params[k]`.
+    Hybrid {
+        /// The parameter box of each discrete action (its length is the number of actions).
+        params: Vec<Bounds>,
+    },
+}
+
+impl ActionSpace {
+    /// A discrete space of `n >= 1` actions.
+    pub fn discrete(n: u32) -> Result<ActionSpace, SpaceError> {
+        if n == 0 {
+            return Err(SpaceError::Invalid(
+                "a discrete space needs at least one action".into(),
+            ));
+        }
+        Ok(ActionSpace::Discrete { n })
+    }
+
+    /// A multi-discrete space; every component needs at least one choice.
+    pub fn multi_discrete(nvec: Vec<u32>) -> Result<ActionSpace, SpaceError> {
+        if nvec.is_empty() || nvec.contains(&0) {
+            return Err(SpaceError::Invalid(format!(
+                "a multi-discrete space needs components with at least one choice each, got {nvec:?}"
+            )));
+        }
+        Ok(ActionSpace::MultiDiscrete { nvec })
+    }
+
+    /// A short name of the space's kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ActionSpace::Discrete { .. } => "discrete",
+            ActionSpace::MultiDiscrete { .. } => "multi-discrete",
+            ActionSpace::Continuous(_) => "continuous",
+            ActionSpace::Hybrid { .. } => "hybrid",
+        }
+    }
+
+    /// The number of distinct actions, or `None` for spaces with a continuous part.
+    pub fn cardinality(&self) -> Option<u64> {
+        match self {
+            ActionSpace::Discrete { n } => Some(u64::from(*n)),
+            ActionSpace::MultiDiscrete { nvec } => nvec
+                .iter()
+                .try_fold(1u64, |acc, &n| acc.checked_mul(u64::from(n))),
+            ActionSpace::Continuous(_) => None,
+            ActionSpace::Hybrid { params } => {
+                if params.iter().all(|b| b.low == b.high) {
+                    Some(params.len() as u64)
+                } else {
+                    None
+                }
+            }
+        }
+    }
+
+    /// The dimension of the space: 1 for discrete, the number of components for multi-discrete
+    /// and continuous, 1 + the largest parameter vector for hybrid.
+    pub fn dim(&self) -> usize {
+        match self {
+            ActionSpace::Discrete { .. } => 1,
+            ActionSpace::MultiDiscrete { nvec } => nvec.len(),
+            ActionSpace::Continuous(b) => b.low.len(),
+            ActionSpace::Hybrid { params } => {
+                1 + params.iter().map(|b| b.low.len()).max().unwrap_or(0)
+            }
+        }
+    }
+
+    /// Checks that `action` belongs to this space, saying what is wrong if it does not.
+    pub fn check(&self, action: &Action) -> Result<(), SpaceError> {
+        let mismatch = || SpaceError::KindMismatch {
+            action: action.kind(),
+            space: self.kind(),
+        };
+        match (self, action) {
+            (ActionSpace::Discrete { n }, Action::Discrete(i)) => check_index(*i, *n),
+            (ActionSpace::MultiDiscrete { nvec }, Action::MultiDiscrete(v)) => {
+                if v.len() != nvec.len() {
+                    return Err(SpaceError::WrongLength {
+                        expected: nvec.len(),
+                        got: v.len(),
+                    });
+                }
+                v.iter()
+                    .zip(nvec)
+                    .try_for_each(|(&i, &n)| check_index(i, n))
+            }
+            (ActionSpace::Continuous(b), Action::Continuous(x)) => b.contains(x),
+            (ActionSpace::Hybrid { params }, Action::Hybrid { index, params: p }) => {
+                check_index(*index, params.len() as u32)?;
+                params[*index as usize].contains(p)
+            }
+            _ => Err(mismatch()),
+        }
+    }
+
+    /// Whether `action` belongs to this space.
+    pub fn contains(&self, action: &Action) -> bool {
+        self.check(action).is_ok()
+    }
+
+    /// A uniformly random action of the space (uniform over the discrete part, then uniform in the
+    /// parameter box).
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Action {
+        match self {
+            ActionSpace::Discrete { n } => Action::Discrete(rng.random_range(0..*n)),
+            ActionSpace::MultiDiscrete { nvec } => {
+                Action::MultiDiscrete(nvec.iter().map(|&n| rng.random_range(0..n)).collect())
+            }
+            ActionSpace::Continuous(b) => Action::Continuous(b.sample(rng)),
+            ActionSpace::Hybrid { params } => {
+                let index = rng.random_range(0..params.len() as u32);
+                Action::Hybrid {
+                    index,
+                    params: params[index as usize].sample(rng),
+                }
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for ActionSpace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ActionSpace::Discrete { n } => write!(f, "Discrete({n})"),
+            ActionSpace::MultiDiscrete { nvec } => write!(f, "MultiDiscrete({nvec:?})"),
+            ActionSpace::Continuous(b) => write!(f, "Box({} dims)", b.low.len()),
+            ActionSpace::Hybrid { params } => {
+                let dims: Vec<usize> = params.iter().map(|b| b.low.len()).collect();
+                write!(f, "Hybrid({} actions, params {dims:?})", params.len())
+            }
+        }
+    }
+}
+
+fn check_index(index: u32, n: u32) -> Result<(), SpaceError> {
+    if index < n {
+        Ok(())
+    } else {
+        Err(SpaceError::OutOfRange {
+            index: u64::from(index),
+            n: u64::from(n),
+        })
+    }
+}
+
+/// The element type of an observation buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DType {
+    /// Unsigned bytes (grid encodings).
+    U8,
+    /// 32-bit token ids (text).
+    U32,
+    /// 32-bit floats.
+    F32,
+}
+
+impl std::fmt::Display for DType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            DType::U8 => "u8",
+            DType::U32 => "u32",
+            DType::F32 => "f32",
+        })
+    }
+}
+
+/// The shape and element type of an environment's observation.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ObservationSpace {
+    /// The shape, outermost axis first (a MiniGrid view is `[7, 7, 3]`, indexed `[x][y][channel]`).
+    pub shape: Vec<usize>,
+    /// The element type.
+    pub dtype: DType,
+}
+
+impl ObservationSpace {
+    /// A space of the given shape and element type.
+    pub fn new(shape: Vec<usize>, dtype: DType) -> ObservationSpace {
+        ObservationSpace { shape, dtype }
+    }
+
+    /// The number of elements of one observation.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    /// Whether an observation has no element.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl std::fmt::Display for ObservationSpace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}{:?}", self.dtype, self.shape)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn samples_belong_to_their_space() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let spaces = [
+            ActionSpace::discrete(7).unwrap(),
+            ActionSpace::multi_discrete(vec![5, 9]).unwrap(),
+            ActionSpace::Continuous(Bounds::new(vec![-1.0, 0.0], vec![1.0, 2.0]).unwrap()),
+            ActionSpace::Hybrid {
+                params: vec![
+                    Bounds::new(vec![0.0], vec![1.0]).unwrap(),
+                    Bounds::new(vec![], vec![]).unwrap(),
+                    Bounds::new(vec![-3.0, -3.0], vec![3.0, 3.0]).unwrap(),
+                ],
+            },
+        ];
+        for space in &spaces {
+            for _ in 0..200 {
+                let a = space.sample(&mut rng);
+                assert_eq!(space.check(&a), Ok(()), "{space}: {a:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn sizes_follow_the_taxonomy() {
+        assert_eq!(ActionSpace::discrete(15).unwrap().cardinality(), Some(15));
+        let verb_object = ActionSpace::multi_discrete(vec![5, 9]).unwrap();
+        assert_eq!(verb_object.cardinality(), Some(45));
+        assert_eq!(verb_object.dim(), 2);
+        let cont = ActionSpace::Continuous(Bounds::new(vec![0.0; 3], vec![1.0; 3]).unwrap());
+        assert_eq!(cont.cardinality(), None);
+        assert_eq!(cont.dim(), 3);
+    }
+
+    #[test]
+    fn bad_actions_are_explained() {
+        let s = ActionSpace::discrete(7).unwrap();
+        assert_eq!(
+            s.check(&Action::Discrete(7)),
+            Err(SpaceError::OutOfRange { index: 7, n: 7 })
+        );
+        let msg = s
+            .check(&Action::Continuous(vec![0.0]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("continuous action was given to a discrete"),
+            "{msg}"
+        );
+        let b = ActionSpace::Continuous(Bounds::new(vec![0.0], vec![1.0]).unwrap());
+        assert!(matches!(
+            b.check(&Action::Continuous(vec![f32::NAN])),
+            Err(SpaceError::OutOfBounds { .. })
+        ));
+        assert!(ActionSpace::discrete(0).is_err());
+        assert!(ActionSpace::multi_discrete(vec![3, 0]).is_err());
+        assert!(Bounds::new(vec![1.0], vec![0.0]).is_err());
+    }
+}

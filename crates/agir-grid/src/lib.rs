@@ -1,0 +1,37 @@
+//! # agir-grid: a MiniGrid-compatible grid world
+//!
+//! A port of Farama MiniGrid 3.2.0, written from its documented behaviour and checked against
+//! traces recorded from the real package: the same objects (walls, coloured floors, doors, keys,
+//! balls, boxes with hidden contents, goal, lava), the same dynamics with every edge case, the
+//! same 7x7 egocentric observation byte for byte, and MiniGrid's layout generators under
+//! MiniGrid's ids. It adds what the thesis needs: the `effective` feedback of every step (did the
+//! full state change?) and fast, allocation-free stepping.
+//!
+//! - [`object`], [`grid`]: cells and their encodings;
+//! - [`world`]: the state of an episode and its dynamics;
+//! - [`observe`]: the egocentric view;
+//! - [`generate`]: MiniGrid's random placement helpers;
+//! - [`envs`]: the levels (Empty, DoorKey, LavaGap, MultiRoom, KeyCorridor, ObstructedMaze),
+//!   their registry, and [`GridEnv`], the [`agir_core::Env`] that plays them;
+//! - [`state`]: MiniGrid-encoded states, to load any level (hand-designed or recorded) and to
+//!   export generated ones;
+//! - [`conformance`]: replay of traces recorded from the real MiniGrid;
+//! - [`render`]: PNG/GIF pictures and terminal drawing.
+//!
+//! This crate depends on nothing that learns.
+#![deny(missing_docs)]
+
+pub mod conformance;
+pub mod envs;
+pub mod generate;
+pub mod grid;
+pub mod object;
+pub mod observe;
+pub mod render;
+pub mod state;
+pub mod world;
+
+pub use envs::{make, GridEnv, Level};
+pub use grid::{Grid, Pos};
+pub use object::{Color, DoorState, Kind, Object};
+pub use world::{GridAction, GridWorld, Success};

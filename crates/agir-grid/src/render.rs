@@ -1,0 +1,1 @@
+//! Pictures of grid worlds: PNG frames, animated GIFs, terminal drawings.
