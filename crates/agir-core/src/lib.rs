@@ -30,7 +30,7 @@ pub mod space;
 pub mod vector;
 pub mod wrappers;
 
-pub use env::{Env, Step};
+pub use env::{Env, EnvExt, Step};
 pub use feedback::Feedback;
 pub use space::{Action, ActionSpace, DType, ObservationSpace, SpaceError};
 pub use vector::VecEnv;

@@ -1,1 +1,167 @@
-fn main() {}
+//! # agir: the command line of the agir toolkit
+//!
+//! Composes the environment crates into commands: list environments, replay conformance traces,
+//! export generated layouts, render and play levels, benchmark stepping. It holds no environment
+//! or algorithm logic of its own.
+
+mod commands;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// agir: action-centric reinforcement learning.
+#[derive(Parser)]
+#[command(name = "agir", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List every environment id with its description and spaces.
+    Envs,
+    /// Replay conformance traces recorded from the reference implementations.
+    Conformance {
+        #[command(subcommand)]
+        suite: Suite,
+    },
+    /// Print the initial state of generated levels, one JSON object per line, in the shape of a
+    /// conformance trace episode's `initial` object.
+    Layout {
+        /// Environment id, e.g. MiniGrid-KeyCorridorS4R3-v0.
+        env: String,
+        /// Seed of the first level.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Number of levels (seeds S, S+1, ...).
+        #[arg(long, default_value_t = 1)]
+        count: u64,
+    },
+    /// Draw a level as a PNG, or an episode as an animated GIF (when --out ends in .gif).
+    Render {
+        /// Environment id.
+        env: String,
+        /// Level seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Policy that acts before (PNG) or during (GIF) the picture.
+        #[arg(long, value_enum, default_value_t = Policy::Random)]
+        policy: Policy,
+        /// Steps to take: the PNG shows the state after them; the GIF shows all of them
+        /// (default 0 for a PNG, 64 for a GIF).
+        #[arg(long)]
+        steps: Option<u32>,
+        /// Output file (.png or .gif).
+        #[arg(long)]
+        out: PathBuf,
+        /// Tile size in pixels.
+        #[arg(long, default_value_t = 32)]
+        tile: usize,
+    },
+    /// Play a level in the terminal with the keyboard.
+    Play {
+        /// Environment id.
+        env: String,
+        /// Level seed (each reset takes the next one).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+}
+
+#[derive(Subcommand)]
+enum Suite {
+    /// Replay MiniGrid traces (files or folders of *.json.gz); with none, the shipped traces.
+    Minigrid {
+        /// Trace files or folders.
+        files: Vec<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchWhat {
+    /// Steps per second of environments with a random policy, observations every step and
+    /// resets included, for one environment and for a vector of 16 on one thread.
+    Envs {
+        /// Restrict to these ids (repeatable); default MultiRoom-N7-S4, KeyCorridorS4R3,
+        /// ObstructedMaze-2Dlh, DoorKey-8x8.
+        #[arg(long = "env")]
+        envs: Vec<String>,
+        /// Seconds of measurement per environment and mode.
+        #[arg(long, default_value_t = 3.0)]
+        seconds: f64,
+        /// One JSON object per line instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Mean reset (level generation) time of every registered environment.
+    Resets {
+        /// Restrict to these ids (repeatable).
+        #[arg(long = "env")]
+        envs: Vec<String>,
+        /// Resets per environment.
+        #[arg(long, default_value_t = 200)]
+        count: u32,
+        /// One JSON object per line instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A policy for `render`.
+#[derive(Clone, Copy, ValueEnum)]
+enum Policy {
+    /// Uniformly random actions, seeded by the level seed.
+    Random,
+}
+
+fn main() -> ExitCode {
+    // A closed pipe (`agir layout ... | head`) ends the process as for any Unix tool.
+    #[cfg(unix)]
+    // SAFETY: setting a signal disposition to its default before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Envs => commands::envs::run(),
+        Command::Conformance {
+            suite: Suite::Minigrid { files },
+        } => commands::conformance::minigrid(&files),
+        Command::Layout { env, seed, count } => commands::layout::run(&env, seed, count),
+        Command::Render {
+            env,
+            seed,
+            policy: Policy::Random,
+            steps,
+            out,
+            tile,
+        } => commands::render::run(&env, seed, steps, &out, tile),
+        Command::Play { env, seed } => commands::play::run(&env, seed),
+        Command::Bench {
+            what:
+                BenchWhat::Envs {
+                    envs,
+                    seconds,
+                    json,
+                },
+        } => commands::bench::envs(&envs, seconds, json),
+        Command::Bench {
+            what: BenchWhat::Resets { envs, count, json },
+        } => commands::bench::resets(&envs, count, json),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! The contract's wrappers and vector environment, on a small line world.
+
+use agir_core::env::{check_discrete, EnvExt};
+use agir_core::vector::VecError;
+use agir_core::wrappers::{ActionDuplication, FrameStack, TimeLimit};
+use agir_core::{ActionSpace, DType, Env, Feedback, ObservationSpace, SpaceError, Step, VecEnv};
+
+/// A walk on cells 0..len: action 0 goes left, 1 right; reaching the last cell ends the episode
+/// with reward 1. The observation is [position, steps taken]. The start cell comes from the seed.
+#[derive(Clone)]
+struct Line {
+    len: u8,
+    pos: u8,
+    steps: u8,
+}
+
+impl Line {
+    fn new(len: u8) -> Line {
+        Line {
+            len,
+            pos: 0,
+            steps: 0,
+        }
+    }
+}
+
+impl Env for Line {
+    type Obs = u8;
+    type Action = u32;
+
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Discrete { n: 2 }
+    }
+
+    fn observation_space(&self) -> ObservationSpace {
+        ObservationSpace::new(vec![2], DType::U8)
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [u8]) {
+        self.pos = (seed % u64::from(self.len - 1)) as u8;
+        self.steps = 0;
+        obs.copy_from_slice(&[self.pos, self.steps]);
+    }
+
+    fn check_action(&self, a: &u32) -> Result<(), SpaceError> {
+        check_discrete(*a, 2)
+    }
+
+    fn step(&mut self, a: &u32, obs: &mut [u8]) -> Result<Step, SpaceError> {
+        self.check_action(a)?;
+        let before = self.pos;
+        self.pos = match a {
+            0 => self.pos.saturating_sub(1),
+            _ => (self.pos + 1).min(self.len - 1),
+        };
+        self.steps += 1;
+        obs.copy_from_slice(&[self.pos, self.steps]);
+        let terminated = self.pos == self.len - 1;
+        Ok(Step {
+            reward: if terminated { 1.0 } else { 0.0 },
+            terminated,
+            truncated: false,
+            feedback: Feedback::accepted(self.pos != before),
+        })
+    }
+}
+
+#[test]
+fn time_limit_truncates_after_max_steps() {
+    let mut env = TimeLimit::new(Line::new(100), 3).unwrap();
+    env.reset_owned(0);
+    let flags: Vec<bool> = (0..3)
+        .map(|_| env.step_owned(&0).unwrap().1.truncated)
+        .collect();
+    assert_eq!(flags, [false, false, true]);
+    env.reset_owned(0);
+    assert_eq!(env.elapsed(), 0);
+    assert!(TimeLimit::new(Line::new(5), 0).is_err());
+}
+
+#[test]
+fn frame_stack_keeps_the_last_k_frames_oldest_first() {
+    let mut env = FrameStack::new(Line::new(10), 3).unwrap();
+    assert_eq!(env.observation_space().shape, vec![3, 2]);
+    assert_eq!(
+        env.reset_owned(2),
+        vec![2, 0, 2, 0, 2, 0],
+        "reset fills every slot"
+    );
+    let (obs, _) = env.step_owned(&1).unwrap();
+    assert_eq!(obs, vec![2, 0, 2, 0, 3, 1]);
+    let (obs, _) = env.step_owned(&1).unwrap();
+    assert_eq!(obs, vec![2, 0, 3, 1, 4, 2]);
+    let (obs, _) = env.step_owned(&0).unwrap();
+    assert_eq!(obs, vec![3, 1, 4, 2, 3, 3]);
+    assert!(env.step_owned(&5).is_err());
+}
+
+#[test]
+fn duplicated_actions_reject_wrong_copies_without_touching_the_state() {
+    // Copy 0 valid on even cells, copy 1 on odd cells; 2 base actions x 3 copies.
+    let mut env = ActionDuplication::new(Line::new(10), vec![0, 1], 3, |e: &Line| {
+        u32::from(e.pos % 2)
+    })
+    .unwrap();
+    assert_eq!(env.action_space(), ActionSpace::Discrete { n: 6 });
+    let start = env.reset_owned(4);
+    let mut mask = [false; 6];
+    assert!(env.action_mask(&mut mask));
+    assert_eq!(mask, [true, true, false, false, false, false]);
+    // Copy 1 of "right" (action 3) is wrong on an even cell.
+    let (obs, st) = env.step_owned(&3).unwrap();
+    assert_eq!(st.feedback, Feedback::REJECTED);
+    assert_eq!(st.reward, 0.0);
+    assert_eq!(
+        obs, start,
+        "a rejected action returns the previous observation"
+    );
+    assert_eq!(
+        env.inner().steps,
+        0,
+        "the inner environment was not stepped"
+    );
+    // Copy 0 of "right" is the valid one.
+    let (obs, st) = env.step_owned(&1).unwrap();
+    assert!(!st.feedback.rejected && st.feedback.effective);
+    assert_eq!(obs, vec![5, 1]);
+    assert_eq!(env.valid_copy(), 1);
+    assert_eq!(
+        env.step_owned(&6).unwrap_err(),
+        SpaceError::OutOfRange { index: 6, n: 6 }
+    );
+}
+
+fn run_vec(threads: usize, seed: u64) -> Vec<(Vec<u8>, Vec<f32>, Vec<bool>)> {
+    let envs: Vec<Line> = (0..5).map(|_| Line::new(6)).collect();
+    let mut v = VecEnv::new(envs).unwrap().with_threads(threads).unwrap();
+    v.reset(seed);
+    let mut out = vec![];
+    for t in 0..40u32 {
+        let actions: Vec<u32> = (0..5).map(|i| u32::from((i + t) % 3 != 0)).collect();
+        v.step(&actions).unwrap();
+        out.push((
+            v.observations().to_vec(),
+            v.rewards().to_vec(),
+            v.terminated().to_vec(),
+        ));
+    }
+    out
+}
+
+#[test]
+fn vector_auto_resets_and_records_the_finished_episode() {
+    let envs: Vec<Line> = (0..2).map(|_| Line::new(3)).collect();
+    let mut v = VecEnv::new(envs).unwrap();
+    v.reset(0);
+    assert_eq!(v.observations().len(), 4);
+    assert_eq!(
+        v.observations()[0],
+        0,
+        "copy 0 episode 0 is seeded with the run seed"
+    );
+    let mut finished = 0;
+    for _ in 0..10 {
+        v.step(&[1, 1]).unwrap();
+        for i in 0..2 {
+            if v.terminated()[i] {
+                finished += 1;
+                assert_eq!(
+                    v.final_observations()[i * 2],
+                    2,
+                    "final obs is the goal cell"
+                );
+                assert_eq!(v.episode_returns()[i], 1.0);
+                assert!(v.episode_lengths()[i] >= 1);
+                assert_eq!(v.observations()[i * 2 + 1], 0, "the copy was reset at once");
+            }
+        }
+    }
+    assert!(finished >= 4, "episodes finished: {finished}");
+}
+
+#[test]
+fn vector_runs_are_reproducible_and_thread_independent() {
+    assert_eq!(run_vec(1, 7), run_vec(1, 7));
+    assert_eq!(
+        run_vec(1, 7),
+        run_vec(2, 7),
+        "threads must not change the trajectory"
+    );
+    assert_ne!(run_vec(1, 7), run_vec(1, 8));
+}
+
+#[test]
+fn vector_refuses_bad_actions_before_stepping_anything() {
+    let envs: Vec<Line> = (0..3).map(|_| Line::new(6)).collect();
+    let mut v = VecEnv::new(envs).unwrap();
+    v.reset(0);
+    let before = v.observations().to_vec();
+    assert_eq!(
+        v.step(&[1, 1]).unwrap_err(),
+        VecError::WrongActionCount {
+            expected: 3,
+            got: 2
+        }
+    );
+    let err = v.step(&[1, 9, 1]).unwrap_err();
+    assert!(matches!(err, VecError::BadAction { index: 1, .. }), "{err}");
+    assert_eq!(v.observations(), &before[..], "no copy was stepped");
+    assert!(VecEnv::<Line>::new(vec![]).is_err());
+}

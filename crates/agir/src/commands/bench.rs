@@ -1,0 +1,179 @@
+//! `agir bench envs` and `agir bench resets`.
+
+use std::hint::black_box;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use agir_core::{Env, VecEnv};
+use anyhow::{ensure, Result};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::make_env;
+
+/// The workloads of the speed goal.
+const DEFAULT_ENVS: [&str; 4] = [
+    "MiniGrid-MultiRoom-N7-S4-v0",
+    "MiniGrid-KeyCorridorS4R3-v0",
+    "MiniGrid-ObstructedMaze-2Dlh-v0",
+    "MiniGrid-DoorKey-8x8-v0",
+];
+
+/// Steps and resets counted over a measured duration.
+struct Rate {
+    steps: u64,
+    resets: u64,
+    elapsed: Duration,
+}
+
+impl Rate {
+    fn per_sec(&self, n: u64) -> f64 {
+        n as f64 / self.elapsed.as_secs_f64()
+    }
+}
+
+/// One environment, random actions, observation every step, reset on every episode end.
+fn single(id: &str, seconds: f64) -> Result<Rate> {
+    let mut env = make_env(id)?;
+    let mut obs = vec![0u8; env.observation_space().len()];
+    let mut rng = Pcg64Mcg::seed_from_u64(0);
+    let mut seed = 0u64;
+    env.reset(seed, &mut obs);
+    let mut run = |budget: Duration| -> Result<Rate> {
+        let (mut steps, mut resets) = (0u64, 0u64);
+        let start = Instant::now();
+        while start.elapsed() < budget {
+            for _ in 0..1024 {
+                let a: u32 = rng.random_range(0..7);
+                let st = env.step(&a, &mut obs)?;
+                if st.done() {
+                    seed += 1;
+                    env.reset(seed, &mut obs);
+                    resets += 1;
+                }
+                black_box(&obs);
+            }
+            steps += 1024;
+        }
+        Ok(Rate {
+            steps,
+            resets,
+            elapsed: start.elapsed(),
+        })
+    };
+    run(Duration::from_secs_f64(0.2))?;
+    run(Duration::from_secs_f64(seconds))
+}
+
+/// A vector of 16 copies stepped on the calling thread, with auto-reset.
+fn vec16(id: &str, seconds: f64) -> Result<Rate> {
+    let envs = (0..16).map(|_| make_env(id)).collect::<Result<Vec<_>>>()?;
+    let mut venv = VecEnv::new(envs)?;
+    venv.reset(0);
+    let mut rng = Pcg64Mcg::seed_from_u64(0);
+    let mut actions = [0u32; 16];
+    let mut run = |budget: Duration| -> Result<Rate> {
+        let (mut steps, mut resets) = (0u64, 0u64);
+        let start = Instant::now();
+        while start.elapsed() < budget {
+            for _ in 0..64 {
+                for a in actions.iter_mut() {
+                    *a = rng.random_range(0..7);
+                }
+                venv.step(&actions)?;
+                let done = venv
+                    .terminated()
+                    .iter()
+                    .zip(venv.truncated())
+                    .filter(|(t, u)| **t || **u)
+                    .count();
+                resets += done as u64;
+                black_box(venv.observations());
+            }
+            steps += 64 * 16;
+        }
+        Ok(Rate {
+            steps,
+            resets,
+            elapsed: start.elapsed(),
+        })
+    };
+    run(Duration::from_secs_f64(0.2))?;
+    run(Duration::from_secs_f64(seconds))
+}
+
+fn resolve(envs: &[String]) -> Result<Vec<String>> {
+    let ids: Vec<String> = if envs.is_empty() {
+        DEFAULT_ENVS.iter().map(|s| s.to_string()).collect()
+    } else {
+        envs.to_vec()
+    };
+    for id in &ids {
+        agir_grid::envs::lookup(id)?;
+    }
+    Ok(ids)
+}
+
+/// `agir bench envs`.
+pub fn envs(envs: &[String], seconds: f64, json: bool) -> Result<ExitCode> {
+    ensure!(
+        seconds > 0.0 && seconds.is_finite(),
+        "--seconds must be a positive number, got {seconds}"
+    );
+    let ids = resolve(envs)?;
+    if !json {
+        println!(
+            "{:34} {:>7} {:>14} {:>12}",
+            "env", "mode", "steps/s", "resets/s"
+        );
+    }
+    for id in &ids {
+        let full = agir_grid::envs::lookup(id)?.id;
+        for (mode, rate) in [
+            ("single", single(id, seconds)?),
+            ("vec16", vec16(id, seconds)?),
+        ] {
+            let (sps, rps) = (rate.per_sec(rate.steps), rate.per_sec(rate.resets));
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"env": full, "mode": mode, "steps_per_sec": sps, "resets_per_sec": rps})
+                );
+            } else {
+                println!("{full:34} {mode:>7} {sps:>14.0} {rps:>12.0}");
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `agir bench resets`: mean time of one reset (generation and first observation).
+pub fn resets(envs: &[String], count: u32, json: bool) -> Result<ExitCode> {
+    ensure!(count > 0, "--count must be at least 1");
+    let ids: Vec<&str> = if envs.is_empty() {
+        agir_grid::envs::ENVS.iter().map(|e| e.id).collect()
+    } else {
+        envs.iter().map(String::as_str).collect()
+    };
+    for id in ids {
+        let mut env = make_env(id)?;
+        let full = agir_grid::envs::lookup(id)?.id;
+        let mut obs = vec![0u8; env.observation_space().len()];
+        env.reset(u64::MAX, &mut obs);
+        let start = Instant::now();
+        for s in 0..u64::from(count) {
+            env.reset(s, &mut obs);
+            black_box(&obs);
+        }
+        let ms = start.elapsed().as_secs_f64() * 1e3 / f64::from(count);
+        if json {
+            println!(
+                "{}",
+                serde_json::json!({"env": full, "mean_reset_ms": ms, "resets": count})
+            );
+        } else {
+            println!("{full:34} {ms:>10.4} ms");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

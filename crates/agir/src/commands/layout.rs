@@ -1,0 +1,25 @@
+//! `agir layout`.
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use agir_grid::state::InitialState;
+use anyhow::{Context, Result};
+
+use super::make_env;
+
+/// Prints the initial state of the levels of seeds `seed..seed+count`, one JSON object a line.
+pub fn run(id: &str, seed: u64, count: u64) -> Result<ExitCode> {
+    let mut env = make_env(id)?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    for s in seed..seed.saturating_add(count) {
+        env.generate(s)
+            .with_context(|| format!("generating {id} with seed {s}"))?;
+        let state = InitialState::from_world(env.world());
+        serde_json::to_writer(&mut out, &state)?;
+        writeln!(out)?;
+    }
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}

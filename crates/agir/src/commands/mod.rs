@@ -1,0 +1,16 @@
+//! One module per command.
+
+pub mod bench;
+pub mod conformance;
+pub mod envs;
+pub mod layout;
+pub mod play;
+pub mod render;
+
+use agir_grid::GridEnv;
+use anyhow::Result;
+
+/// The environment of `id`, with the registry's error (closest ids) on a bad one.
+pub fn make_env(id: &str) -> Result<GridEnv> {
+    Ok(agir_grid::make(id)?)
+}
