@@ -18,6 +18,29 @@
 //! - [`conformance`]: replay of traces recorded from the real MiniGrid;
 //! - [`render`]: PNG/GIF pictures and terminal drawing.
 //!
+//! ```
+//! use agir_core::{Env, VecEnv};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let mut env = agir_grid::make("MiniGrid-KeyCorridorS4R3-v0")?;
+//! let mut obs = [0u8; 7 * 7 * 3]; // [x][y][object, colour, state], as MiniGrid
+//! env.reset(42, &mut obs);
+//! let step = env.step(&2, &mut obs)?; // 2 = forward
+//! assert!(!step.feedback.rejected);
+//!
+//! // 16 copies, auto-reset, observations in one [16, 7, 7, 3] buffer, on 2 threads.
+//! let envs = (0..16)
+//!     .map(|_| agir_grid::make("DoorKey-8x8-v0"))
+//!     .collect::<Result<Vec<_>, _>>()?;
+//! let mut venv = VecEnv::new(envs)?.with_threads(2)?;
+//! venv.reset(0);
+//! venv.step(&[2; 16])?;
+//! assert_eq!(venv.observations().len(), 16 * 147);
+//! assert_eq!(venv.effective().len(), 16);
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! This crate depends on nothing that learns.
 #![deny(missing_docs)]
 

@@ -1,0 +1,226 @@
+//! The CLI's contracts: output lines, exit statuses, errors on bad input.
+
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn agir(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_agir"))
+        .args(args)
+        .output()
+        .expect("run agir")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("agir-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn shipped_trace(name: &str) -> serde_json::Value {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../agir-grid/conformance/minigrid")
+        .join(name);
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
+        .read_to_string(&mut text)
+        .unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn conformance_replays_the_bundled_traces() {
+    let o = agir(&["conformance", "minigrid"]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{out}");
+    assert_eq!(out.lines().filter(|l| l.starts_with("PASS")).count(), 60);
+    assert_eq!(out.lines().last(), Some("60 passed, 0 failed"));
+}
+
+#[test]
+fn conformance_reports_the_first_difference_and_bad_files() {
+    let mut trace = shipped_trace("MiniGrid-DoorKey-5x5-v0__seed0.json.gz");
+    trace["episodes"][0]["steps"][3]["agent_dir"] = serde_json::json!(9);
+    let altered = tmp("altered.json");
+    std::fs::write(&altered, trace.to_string()).unwrap();
+    let mut unknown = shipped_trace("MiniGrid-Empty-8x8-v0__seed0.json.gz");
+    unknown["env_id"] = serde_json::json!("MiniGrid-Emptyy-8x8-v0");
+    let unknown_path = tmp("unknown.json");
+    std::fs::write(&unknown_path, unknown.to_string()).unwrap();
+    let not_trace = tmp("not-a-trace.json");
+    std::fs::write(&not_trace, "{\"hello\": 1}").unwrap();
+    let good = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../agir-grid/conformance/minigrid/MiniGrid-LavaGapS7-v0__seed0.json.gz");
+    let o = agir(&[
+        "conformance",
+        "minigrid",
+        good.to_str().unwrap(),
+        altered.to_str().unwrap(),
+        unknown_path.to_str().unwrap(),
+        not_trace.to_str().unwrap(),
+        "/nonexistent/trace.json.gz",
+    ]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines[0].starts_with("PASS"), "{out}");
+    assert!(
+        lines[1].starts_with("FAIL")
+            && lines[1].contains("episode 0, step 4 field `agent_dir`: expected 9, got"),
+        "{out}"
+    );
+    assert!(
+        lines[2].contains("unknown environment `MiniGrid-Emptyy-8x8-v0`")
+            && lines[2].contains("MiniGrid-Empty-8x8-v0"),
+        "{out}"
+    );
+    assert!(
+        lines[3].contains("not a MiniGrid conformance trace"),
+        "{out}"
+    );
+    assert!(
+        lines[4].starts_with("ERROR") && lines[4].contains("cannot read"),
+        "{out}"
+    );
+    assert_eq!(lines.last(), Some(&"1 passed, 4 failed"));
+}
+
+#[test]
+fn layout_prints_replayable_initial_states() {
+    let o = agir(&[
+        "layout",
+        "MiniGrid-ObstructedMaze-2Dlh-v0",
+        "--seed",
+        "5",
+        "--count",
+        "3",
+    ]);
+    assert!(o.status.success());
+    let out = stdout(&o);
+    let states: Vec<agir_grid::state::InitialState> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(states.len(), 3);
+    let first: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    for key in [
+        "width",
+        "height",
+        "grid",
+        "agent_pos",
+        "agent_dir",
+        "carrying",
+        "mission",
+        "max_steps",
+        "step_count",
+        "see_through_walls",
+        "agent_view_size",
+        "boxes",
+        "success",
+        "image",
+        "direction",
+    ] {
+        assert!(first.get(key).is_some(), "missing {key}");
+    }
+    for s in &states {
+        let world = s.to_world().expect("a layout loads back");
+        let mut obs = vec![0u8; 147];
+        agir_grid::GridEnv::from_world(world).observe(&mut obs);
+        assert_eq!(
+            &agir_grid::state::nest_image(&obs, 7),
+            s.image.as_ref().unwrap()
+        );
+        assert_eq!(s.boxes.len(), 2, "2Dlh hides both keys in boxes");
+    }
+    assert_ne!(states[0], states[1]);
+}
+
+#[test]
+fn envs_lists_every_id_and_unknown_ids_get_suggestions() {
+    let out = stdout(&agir(&["envs"]));
+    assert_eq!(out.lines().count(), agir_grid::envs::ENVS.len());
+    assert!(
+        out.contains("MiniGrid-MultiRoom-N12-S10-v0")
+            && out.contains("Discrete(7)")
+            && out.contains("u8[7, 7, 3]")
+    );
+    let o = agir(&["layout", "MiniGrid-KeyCoridorS4R3-v0"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("closest: MiniGrid-KeyCorridorS4R3-v0"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn render_writes_png_and_gif_and_refuses_other_formats() {
+    let png = tmp("level.png");
+    let o = agir(&[
+        "render",
+        "MiniGrid-DoorKey-8x8-v0",
+        "--seed",
+        "1",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    let gif = tmp("episode.gif");
+    let o = agir(&[
+        "render",
+        "LavaGapS7-v0",
+        "--steps",
+        "5",
+        "--out",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
+    let o = agir(&[
+        "render",
+        "LavaGapS7-v0",
+        "--out",
+        tmp("x.bmp").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".png"));
+}
+
+#[test]
+fn bench_json_lines_have_the_contract_fields() {
+    let o = agir(&[
+        "bench",
+        "envs",
+        "--env",
+        "DoorKey-8x8-v0",
+        "--seconds",
+        "0.05",
+        "--json",
+    ]);
+    assert!(o.status.success());
+    let out = stdout(&o);
+    let modes: Vec<String> = out
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert_eq!(v["env"], "MiniGrid-DoorKey-8x8-v0");
+            assert!(v["steps_per_sec"].as_f64().unwrap() > 0.0);
+            assert!(v["resets_per_sec"].as_f64().is_some());
+            v["mode"].as_str().unwrap().to_string()
+        })
+        .collect();
+    assert_eq!(modes, ["single", "vec16"]);
+}
+
+#[test]
+fn play_refuses_a_non_terminal() {
+    let o = agir(&["play", "DoorKey-8x8-v0"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("interactive terminal"));
+}
