@@ -473,6 +473,16 @@ impl Player<'_> {
 
     /// Breadth-first distances and parents over walkable cells from the agent.
     fn bfs(&self) -> (Vec<Option<u32>>, Vec<Option<Pos>>) {
+        self.bfs_with(Pos::NONE, Pos::NONE)
+    }
+
+    /// `bfs` with the cell `blocked` taken as an obstacle.
+    fn bfs_without(&self, blocked: Pos) -> (Vec<Option<u32>>, Vec<Option<Pos>>) {
+        self.bfs_with(blocked, Pos::NONE)
+    }
+
+    /// `bfs` with `blocked` taken as an obstacle and `cleared` as free.
+    fn bfs_with(&self, blocked: Pos, cleared: Pos) -> (Vec<Option<u32>>, Vec<Option<Pos>>) {
         let n = self.w.grid.cells().len();
         let mut dist = vec![None; n];
         let mut parent = vec![None; n];
@@ -484,7 +494,7 @@ impl Player<'_> {
             for nb in neighbours(p) {
                 if let Some(o) = self.w.grid.get(nb) {
                     let i = idx(&self.w, nb);
-                    if dist[i].is_none() && self.walkable(o) {
+                    if dist[i].is_none() && (self.walkable(o) || nb == cleared) && nb != blocked {
                         dist[i] = Some(d + 1);
                         parent[i] = Some(p);
                         // The goal is a destination, not a corridor: stepping on it ends the
@@ -583,6 +593,7 @@ impl Player<'_> {
     /// are not next to a door (so that nothing dropped blocks a doorway).
     fn drop_somewhere(&mut self, avoid: Pos) -> Result<(), String> {
         let (dist, _) = self.bfs();
+        let reachable = dist.iter().filter(|d| d.is_some()).count();
         let mut standing: Vec<(u32, Pos)> = cells(&self.w)
             .filter_map(|(p, o)| {
                 let d = dist[idx(&self.w, p)]?;
@@ -590,12 +601,27 @@ impl Player<'_> {
             })
             .collect();
         standing.sort_by_key(|&(d, p)| (d, p.y, p.x));
-        for strict in [true, false] {
+        // 2: next to nothing but empty cells and walls; 1: not next to a door; 0: anywhere.
+        for strictness in [2, 1, 0] {
             for &(_, s) in &standing {
                 for e in neighbours(s) {
+                    let clear = neighbours(e).into_iter().all(|n| {
+                        n == s
+                            || self
+                                .w
+                                .grid
+                                .get(n)
+                                .is_none_or(|o| matches!(o.kind, Kind::Empty | Kind::Wall))
+                    });
                     let ok = e != avoid
                         && self.w.grid.is_empty_at(e)
-                        && (!strict || !self.next_to_door(e));
+                        && (strictness < 1 || !self.next_to_door(e))
+                        && (strictness < 2 || clear)
+                        && (strictness < 1 || {
+                            // Dropping there must not cut the walkable area in two.
+                            let (d, _) = self.bfs_without(e);
+                            d.iter().filter(|d| d.is_some()).count() + 1 == reachable
+                        });
                     if ok {
                         self.walk_to(s)?;
                         self.face(e)?;
@@ -641,6 +667,16 @@ impl Player<'_> {
         for _ in 0..300 {
             let (dist, _) = self.bfs();
             let objects: Vec<(Pos, Object)> = cells(&self.w).collect();
+            let locked = |o: &Object| o.kind == Kind::Door && o.state == DoorState::Locked;
+            // (a) First open any reachable locked door with the carried key (doors stay open), so
+            // that below no reachable cell lies behind a locked door.
+            if let Some(&(d, _)) = objects
+                .iter()
+                .find(|(p, o)| locked(o) && dist[idx(&self.w, *p)].is_some())
+            {
+                self.walk_to(d)?;
+                continue;
+            }
             match self.w.success {
                 Success::ReachGoal => {
                     if let Some(&(g, _)) = objects
@@ -668,15 +704,6 @@ impl Player<'_> {
                         };
                     }
                 }
-            }
-            let locked = |o: &Object| o.kind == Kind::Door && o.state == DoorState::Locked;
-            // (a) Open a reachable locked door with the carried key.
-            if let Some(&(d, _)) = objects
-                .iter()
-                .find(|(p, o)| locked(o) && dist[idx(&self.w, *p)].is_some())
-            {
-                self.walk_to(d)?;
-                continue;
             }
             // (b) Open a reachable box.
             if let Some(&(b, _)) = objects
@@ -715,9 +742,11 @@ impl Player<'_> {
                 self.pick(k)?;
                 continue;
             }
-            // (e) With empty hands, fetch any key of a still locked door (it may itself stand in
-            // the way to that door).
-            if carried.is_none() {
+            // (e) Unless the carried key still has a locked door to open, fetch any key of a
+            // still locked door (the key may itself stand in the way to that door).
+            let useful =
+                carried.is_some_and(|c| objects.iter().any(|(_, d)| locked(d) && d.color == c));
+            if !useful {
                 if let Some(&(k, _)) = objects.iter().find(|(p, o)| {
                     o.kind == Kind::Key
                         && self.reachable_next_to(&dist, *p)
@@ -726,6 +755,24 @@ impl Player<'_> {
                     self.pick(k)?;
                     continue;
                 }
+            }
+            // (f) Move an object that stands in the way (picking it up opens new cells).
+            let reachable = dist.iter().filter(|d| d.is_some()).count();
+            if let Some(&(b, _)) = objects.iter().find(|(p, o)| {
+                matches!(o.kind, Kind::Key | Kind::Ball | Kind::Box)
+                    && !o.target
+                    && self.reachable_next_to(&dist, *p)
+                    && self
+                        .bfs_with(Pos::NONE, *p)
+                        .0
+                        .iter()
+                        .filter(|d| d.is_some())
+                        .count()
+                        > reachable + 1
+            }) {
+                self.pick(b)?;
+                self.drop_somewhere(b)?;
+                continue;
             }
             return Err(self.err("stuck: nothing useful to do".into()));
         }
@@ -1089,6 +1136,7 @@ fn doorkey_layouts() {
         let s = spec.w as i32;
         let mut splits = HashSet::new();
         let mut door_rows = HashSet::new();
+        let mut dirs = HashSet::new();
         for (seed, w) in sample(id).iter().enumerate() {
             let ctx = format!("{id} seed {seed}");
             assert_eq!(
@@ -1151,6 +1199,7 @@ fn doorkey_layouts() {
             );
             splits.insert(split);
             door_rows.insert(door.y);
+            dirs.insert(w.agent_dir);
         }
         assert_eq!(
             splits.len(),
@@ -1164,6 +1213,7 @@ fn doorkey_layouts() {
             "{id}: door rows drawn {door_rows:?}, expected all of [1, {}]",
             s - 3
         );
+        assert_eq!(dirs.len(), 4, "{id}: start directions drawn {dirs:?}");
     }
 }
 
@@ -1298,6 +1348,7 @@ fn multiroom_layouts() {
         };
         let id = spec.id;
         let mut last_column_used = false;
+        let (mut smallest, mut largest) = (i32::MAX, 0);
         for (seed, w) in sample(id).iter().enumerate() {
             let ctx = format!("{id} seed {seed}");
             let doors = of_kind(w, Kind::Door);
@@ -1343,6 +1394,8 @@ fn multiroom_layouts() {
                 let (x0, x1) = (xs.clone().min().unwrap(), xs.max().unwrap());
                 let (y0, y1) = (ys.clone().min().unwrap(), ys.max().unwrap());
                 let (iw, ih) = (x1 - x0 + 1, y1 - y0 + 1);
+                smallest = smallest.min(iw).min(ih);
+                largest = largest.max(iw).max(ih);
                 assert_eq!(
                     (iw * ih) as usize,
                     cells_of.len(),
@@ -1386,6 +1439,12 @@ fn multiroom_layouts() {
             }
             last_column_used |= (0..ht).any(|y| at(w, wd - 1, y).kind == Kind::Wall);
         }
+        assert_eq!(
+            (smallest, largest),
+            (2, max_size - 2),
+            "{id}: room interiors range over {smallest}..={largest}, expected 2..={}",
+            max_size - 2
+        );
         if n >= 6 {
             assert!(
                 last_column_used,
@@ -1407,6 +1466,8 @@ fn keycorridor_layouts() {
         let id = spec.id;
         let step = s - 1;
         let mut rows_seen = HashSet::new();
+        let mut offsets = HashSet::new();
+        let mut facing_door = 0;
         for (seed, w) in sample(id).iter().enumerate() {
             let ctx = format!("{id} seed {seed}");
             let interior_x = |col: i32, x: i32| x > col * step && x < (col + 1) * step;
@@ -1428,6 +1489,7 @@ fn keycorridor_layouts() {
             assert_ne!(door.y % step, 0, "{ctx}: the locked door is at a corner");
             let row = door.y / step;
             rows_seen.insert(row);
+            offsets.insert(door.y % step);
             // Its key in the left column.
             let keys = of_kind(w, Kind::Key);
             assert_eq!(keys.len(), 1, "{ctx}: exactly one key");
@@ -1504,6 +1566,7 @@ fn keycorridor_layouts() {
                     || (front.kind == Kind::Door && front.state == DoorState::Closed),
                 "{ctx}: the agent starts facing {front:?}"
             );
+            facing_door += usize::from(front.kind == Kind::Door);
             // Key reachable without crossing the locked door, target only behind it.
             let no_key = flood(w, &HashSet::new());
             assert!(
@@ -1539,6 +1602,12 @@ fn keycorridor_layouts() {
             r as usize,
             "{id}: the locked room's row takes only {rows_seen:?}"
         );
+        assert_eq!(
+            offsets.len(),
+            (s - 2) as usize,
+            "{id}: the locked door's place on its wall takes only {offsets:?}"
+        );
+        eprintln!("{id}: the agent starts facing a door on {facing_door}/{SEEDS} seeds");
     }
 }
 
