@@ -248,9 +248,11 @@ fn mission_of(family: Family) -> Option<&'static str> {
 // Samples: the worlds of seeds 0..SEEDS of an id, generated once per test binary.
 
 type Sample = Arc<Vec<GridWorld>>;
+/// One lazily generated sample per id, shared by the tests of the binary.
+type SampleCache = Mutex<HashMap<&'static str, Arc<OnceLock<Sample>>>>;
 
 fn sample(id: &'static str) -> Sample {
-    static CACHE: OnceLock<Mutex<HashMap<&'static str, Arc<OnceLock<Sample>>>>> = OnceLock::new();
+    static CACHE: OnceLock<SampleCache> = OnceLock::new();
     let cell = {
         let mut map = CACHE
             .get_or_init(Default::default)
