@@ -711,7 +711,7 @@ def sort_key(v):
     return (0, v) if isinstance(v, (int, float, bool)) else (1, repr(v))
 
 
-def summarize(vals, kind, width=34):
+def summarize(vals, kind, width=33):
     if not vals:
         return "-"
     if kind == "num":

@@ -3,6 +3,7 @@
 
 mod doorkey;
 mod empty;
+pub mod forbidden_rooms;
 mod keycorridor;
 mod lavagap;
 mod multiroom;
@@ -12,6 +13,7 @@ mod roomgrid;
 
 pub use doorkey::DoorKey;
 pub use empty::Empty;
+pub use forbidden_rooms::{ForbiddenRooms, ForbiddenRoomsLevel};
 pub use keycorridor::KeyCorridor;
 pub use lavagap::LavaGap;
 pub use multiroom::MultiRoom;
