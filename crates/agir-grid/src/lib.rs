@@ -11,8 +11,9 @@
 //! - [`world`]: the state of an episode and its dynamics;
 //! - [`observe`]: the egocentric view;
 //! - [`generate`]: MiniGrid's random placement helpers;
-//! - [`envs`]: the levels (Empty, DoorKey, LavaGap, MultiRoom, KeyCorridor, ObstructedMaze),
-//!   their registry, and [`GridEnv`], the [`agir_core::Env`] that plays them;
+//! - [`envs`]: the levels (Empty, DoorKey, LavaGap, MultiRoom, KeyCorridor, ObstructedMaze, and
+//!   the thesis' own ForbiddenRooms, Playground, BallPit and ColorMaze), their registry, and
+//!   [`GridEnv`], the [`agir_core::Env`] that plays them (with a rewardless option);
 //! - [`state`]: MiniGrid-encoded states, to load any level (hand-designed or recorded) and to
 //!   export generated ones;
 //! - [`conformance`]: replay of traces recorded from the real MiniGrid;

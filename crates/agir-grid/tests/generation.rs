@@ -798,9 +798,16 @@ fn play(id: &str, seed: u64, w: &GridWorld) -> Result<u32, String> {
 
 #[test]
 fn the_test_table_covers_exactly_the_registry() {
-    let registered: HashSet<&str> = ENVS.iter().map(|e| e.id).collect();
+    // The thesis' own levels (Playground, BallPit, ColorMaze) have their own tests in
+    // tests/exploration_envs.rs; this table covers MiniGrid's.
+    let registered: HashSet<&str> = ENVS
+        .iter()
+        .filter(|e| !e.description.starts_with("agir/thesis:"))
+        .map(|e| e.id)
+        .collect();
     let tabled: HashSet<&str> = SPECS.iter().map(|s| s.id).collect();
-    assert_eq!(registered.len(), ENVS.len(), "duplicate ids in ENVS");
+    let ids: HashSet<&str> = ENVS.iter().map(|e| e.id).collect();
+    assert_eq!(ids.len(), ENVS.len(), "duplicate ids in ENVS");
     assert_eq!(tabled.len(), SPECS.len(), "duplicate ids in the test table");
     let missing: Vec<_> = registered.difference(&tabled).collect();
     let extra: Vec<_> = tabled.difference(&registered).collect();

@@ -1,6 +1,8 @@
 //! The environments: MiniGrid's layout generators, each a [`Level`], and [`GridEnv`], the
 //! [`agir_core::Env`] that plays them.
 
+pub mod ballpit;
+pub mod color_maze;
 mod doorkey;
 mod empty;
 pub mod forbidden_rooms;
@@ -8,9 +10,13 @@ mod keycorridor;
 mod lavagap;
 mod multiroom;
 mod obstructed_maze;
+pub mod playground;
 pub mod registry;
+pub mod rewardless;
 mod roomgrid;
 
+pub use ballpit::{BallPit, Distractors};
+pub use color_maze::ColorMaze;
 pub use doorkey::DoorKey;
 pub use empty::Empty;
 pub use forbidden_rooms::{ForbiddenRooms, ForbiddenRoomsLevel};
@@ -18,7 +24,9 @@ pub use keycorridor::KeyCorridor;
 pub use lavagap::LavaGap;
 pub use multiroom::MultiRoom;
 pub use obstructed_maze::{ObstructedMaze, ObstructedMazeVersion};
+pub use playground::Playground;
 pub use registry::{lookup, make, EnvInfo, MakeError, UnknownEnv, ENVS};
+pub use rewardless::Rewardless;
 
 use agir_core::{env::check_discrete, ActionSpace, DType, Env, ObservationSpace, SpaceError, Step};
 

@@ -74,6 +74,12 @@ impl MultiRoom {
         })
     }
 
+    /// The rooms of the last generated level, in chain order (the agent's first, the goal's
+    /// last): each room's top-left corner and size, walls included.
+    pub(crate) fn rooms(&self) -> impl Iterator<Item = (Pos, (i32, i32))> + '_ {
+        self.best.iter().map(|r| (r.top, r.size))
+    }
+
     /// MiniGrid's `_placeRoom`: tries to add a room whose entry door is `entry` on wall
     /// `entry_wall`, then the rest of the chain. Returns false only if this room did not fit.
     #[allow(clippy::too_many_arguments)]

@@ -2,6 +2,7 @@
 
 use thiserror::Error;
 
+use super::{BallPit, ColorMaze, Distractors, Playground};
 use super::{
     DoorKey, Empty, GridEnv, KeyCorridor, LavaGap, Level, MultiRoom, ObstructedMaze,
     ObstructedMazeVersion::{self, V0, V1},
@@ -39,6 +40,10 @@ fn empty(size: usize, random: bool) -> Result<Box<dyn Level>, GenError> {
 
 fn multiroom(n: usize, s: usize) -> Result<Box<dyn Level>, GenError> {
     boxed(MultiRoom::new(n, n, s, 25, 25, None))
+}
+
+fn ballpit(distractors: Distractors) -> Result<Box<dyn Level>, GenError> {
+    boxed(BallPit::n4_s6(distractors))
 }
 
 fn quarters(
@@ -270,6 +275,36 @@ pub static ENVS: &[EnvInfo] = &[
         "MiniGrid-ObstructedMaze-Full-v1",
         "3x3 rooms, 8 blocked locked doors, keys in boxes, ball in a corner (v1)",
         quarters((1, 1), true, true, 4, 25, V1)
+    ),
+    env!(
+        "MiniGrid-Playground-v0",
+        "agir/thesis: rewardless 14x14 sandbox, keys, balls, boxes in the corners, 200 steps",
+        boxed(Ok(Playground::new()))
+    ),
+    env!(
+        "MiniGrid-BallPit-N4-S6-None-v0",
+        "agir/thesis: BallPit without distractors (MultiRoom-N4-S6)",
+        ballpit(Distractors::NONE)
+    ),
+    env!(
+        "MiniGrid-BallPit-N4-S6-Small-v0",
+        "agir/thesis: MultiRoom-N4-S6 with 1 distractor object per room, never in the way",
+        ballpit(Distractors::SMALL)
+    ),
+    env!(
+        "MiniGrid-BallPit-N4-S6-More-v0",
+        "agir/thesis: MultiRoom-N4-S6 with up to 3 distractor objects per room, never in the way",
+        ballpit(Distractors::MORE)
+    ),
+    env!(
+        "MiniGrid-BallPit-N4-S6-Max-v0",
+        "agir/thesis: MultiRoom-N4-S6 with rooms filled with objects, never in the way",
+        ballpit(Distractors::MAX)
+    ),
+    env!(
+        "MiniGrid-ColorMaze-v0",
+        "agir/thesis: 4 open coloured rooms, then 2 boxes hiding a key, locked door, blue ball",
+        boxed(Ok(ColorMaze::new()))
     ),
 ];
 
