@@ -69,6 +69,45 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Train one DQN / DQN-F run from a preset into a run directory.
+    Train {
+        /// A TOML preset (e.g. experiments/dqn-f-grid.toml) or a shipped preset's name.
+        preset: PathBuf,
+        /// Run seed (overrides the preset's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Override a config value, e.g. --set total_frames=20000 --set frontier.weight=3.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Run directory (default runs/PRESET-seedN).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Evaluate a run's checkpoint greedily: success rate and forbidden actions per episode.
+    Eval {
+        /// The run directory.
+        run: PathBuf,
+        /// Episodes.
+        #[arg(long, default_value_t = 100)]
+        episodes: u64,
+    },
+    /// Reproduce an experiment of the thesis with several seeds.
+    Repro {
+        /// Which: dqn-f-grid (DQN vs DQN-F on ForbiddenRooms, Fig. 2.8 and 2.10).
+        experiment: String,
+        /// smoke (minutes) or paper (the authors' budget).
+        #[arg(long, default_value = "smoke")]
+        scale: String,
+        /// Seeds 0..N per method.
+        #[arg(long, default_value_t = 2)]
+        seeds: u64,
+        /// Output directory.
+        #[arg(long, default_value = "runs/repro")]
+        out: PathBuf,
+        /// Runs trained at the same time.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -145,6 +184,28 @@ fn main() -> ExitCode {
             tile,
         } => commands::render::run(&env, seed, steps, &out, tile),
         Command::Play { env, seed } => commands::play::run(&env, seed),
+        Command::Train {
+            preset,
+            seed,
+            sets,
+            out,
+        } => commands::train::train_cmd(&preset, seed, &sets, out),
+        Command::Eval { run, episodes } => commands::train::eval_cmd(&run, episodes),
+        Command::Repro {
+            experiment,
+            scale,
+            seeds,
+            out,
+            jobs,
+        } => match experiment.as_str() {
+            "dqn-f-grid" => {
+                let command = std::env::args().collect::<Vec<_>>().join(" ");
+                commands::repro::dqn_f_grid(&scale, seeds, &out, jobs, command)
+            }
+            other => Err(anyhow::anyhow!(
+                "unknown experiment `{other}`; available: dqn-f-grid"
+            )),
+        },
         Command::Bench {
             what:
                 BenchWhat::Envs {

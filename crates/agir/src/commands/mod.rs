@@ -6,6 +6,8 @@ pub mod envs;
 pub mod layout;
 pub mod play;
 pub mod render;
+pub mod repro;
+pub mod train;
 
 use agir_grid::GridEnv;
 use anyhow::Result;

@@ -1,0 +1,351 @@
+//! Double DQN and DQN-F (thesis Algorithm 1): acting, storing transitions with their feedback,
+//! and the learner step.
+
+use agir_core::Env;
+use burn::module::Module;
+use burn::optim::decay::WeightDecayConfig;
+use burn::optim::grad_clipping::GradientClippingConfig;
+use burn::optim::{GradientsParams, ModuleOptimizer, RmsPropConfig};
+use burn::tensor::activation::sigmoid;
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::config::DqnConfig;
+use super::network::QNetwork;
+use crate::losses::{bce_with_logits, frontier, huber};
+use crate::nn::{cpu, grid_batch, to_vec};
+use crate::replay::{Batch, NStep, ReplayBuffer, ReplayConfig, ReplayError};
+
+/// The losses of one learner step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LearnStats {
+    /// Mean TD loss.
+    pub td: f32,
+    /// Mean frontier loss (DQN-F only).
+    pub frontier: f32,
+    /// Mean classifier BCE (DQN-F only).
+    pub classifier: f32,
+    /// Mean Q of the actions taken.
+    pub q_mean: f32,
+}
+
+/// A DQN or DQN-F agent: networks, optimisers, replay and its random stream.
+pub struct DqnAgent {
+    cfg: DqnConfig,
+    actions: usize,
+    frames: usize,
+    view: usize,
+    frame_len: usize,
+    train_device: Device,
+    act_device: Device,
+    q: QNetwork,
+    target: QNetwork,
+    q_optim: ModuleOptimizer,
+    classifier: Option<(QNetwork, ModuleOptimizer)>,
+    /// The replay buffer (frames stored once, stacks rebuilt at sampling).
+    pub buffer: ReplayBuffer,
+    batch: Batch,
+    rng: Pcg64Mcg,
+    scratch: Vec<f32>,
+    grad_steps: u64,
+}
+
+fn rmsprop(lr_clip: f32, weight_decay: Option<f32>) -> ModuleOptimizer {
+    // The authors' RMSprop (PyTorch defaults: alpha 0.99, eps 1e-8, no momentum).
+    let mut cfg = RmsPropConfig::new()
+        .with_alpha(0.99)
+        .with_momentum(0.0)
+        .with_epsilon(1e-8);
+    if lr_clip > 0.0 {
+        cfg = cfg.with_grad_clipping(Some(GradientClippingConfig::Norm(lr_clip)));
+    }
+    if let Some(wd) = weight_decay {
+        cfg = cfg.with_weight_decay(Some(WeightDecayConfig::new(wd)));
+    }
+    cfg.init()
+}
+
+impl DqnAgent {
+    /// An agent for `actions` discrete actions and observations of `frames` stacked
+    /// `view x view x 3` grid frames.
+    pub fn new(
+        cfg: &DqnConfig,
+        actions: usize,
+        frames: usize,
+        view: usize,
+    ) -> Result<DqnAgent, ReplayError> {
+        let train_device = cpu(true);
+        train_device.seed(cfg.seed);
+        let q = QNetwork::new(
+            frames,
+            view,
+            cfg.hidden,
+            actions,
+            cfg.dueling,
+            &train_device,
+        );
+        let target = q.valid();
+        let classifier = cfg.frontier.as_ref().map(|f| {
+            (
+                QNetwork::new(frames, view, cfg.hidden, actions, false, &train_device),
+                rmsprop(cfg.grad_clip, Some(f.classifier_weight_decay)),
+            )
+        });
+        let frame_len = view * view * 3;
+        let buffer = ReplayBuffer::new(ReplayConfig {
+            capacity: cfg.buffer_size,
+            frame_len,
+            frame_stack: frames,
+            n_step: NStep::one_step(cfg.gamma),
+        })?;
+        Ok(DqnAgent {
+            cfg: cfg.clone(),
+            actions,
+            frames,
+            view,
+            frame_len,
+            act_device: cpu(false),
+            train_device,
+            q,
+            target,
+            q_optim: rmsprop(cfg.grad_clip, None),
+            classifier,
+            buffer,
+            batch: Batch::new(),
+            rng: Pcg64Mcg::seed_from_u64(cfg.seed ^ 0x5EED_D09F),
+            scratch: Vec::new(),
+            grad_steps: 0,
+        })
+    }
+
+    /// Saves the Q-network (and the classifier, beside it as `classifier.safetensors`).
+    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
+        crate::checkpoint::save_module(&self.q.valid(), &dir.join("q.safetensors"))?;
+        if let Some((c, _)) = &self.classifier {
+            crate::checkpoint::save_module(&c.valid(), &dir.join("classifier.safetensors"))?;
+        }
+        Ok(())
+    }
+
+    /// Loads networks saved by [`DqnAgent::save`].
+    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
+        let mut q = self.q.valid();
+        crate::checkpoint::load_module(&mut q, &dir.join("q.safetensors"))?;
+        self.q = q.to_device(&self.train_device);
+        self.target = self.q.valid();
+        if let Some((c, _)) = self.classifier.as_mut() {
+            let mut inner = c.valid();
+            crate::checkpoint::load_module(&mut inner, &dir.join("classifier.safetensors"))?;
+            *c = inner.to_device(&self.train_device);
+        }
+        Ok(())
+    }
+
+    /// Gradient steps taken.
+    pub fn grad_steps(&self) -> u64 {
+        self.grad_steps
+    }
+
+    /// Q-values of one stacked observation.
+    pub fn q_values(&mut self, obs: &[u8]) -> Vec<f32> {
+        let x = grid_batch(
+            obs,
+            1,
+            self.frames,
+            self.view,
+            &mut self.scratch,
+            &self.act_device,
+        );
+        to_vec(self.q.valid().forward(x))
+    }
+
+    /// The classifier's validity probabilities for one observation (DQN-F only).
+    pub fn validity(&mut self, obs: &[u8]) -> Option<Vec<f32>> {
+        let (c, _) = self.classifier.as_ref()?;
+        let x = grid_batch(
+            obs,
+            1,
+            self.frames,
+            self.view,
+            &mut self.scratch,
+            &self.act_device,
+        );
+        Some(to_vec(sigmoid(c.valid().forward(x))))
+    }
+
+    /// Epsilon-greedy action for `obs` with exploration `eps`.
+    pub fn act(&mut self, obs: &[u8], eps: f64) -> u32 {
+        if self.rng.random_bool(eps.clamp(0.0, 1.0)) {
+            return self.rng.random_range(0..self.actions as u32);
+        }
+        argmax(&self.q_values(obs)) as u32
+    }
+
+    /// The newest frame of a stacked observation.
+    pub fn newest_frame<'a>(&self, obs: &'a [u8]) -> &'a [u8] {
+        &obs[(self.frames - 1) * self.frame_len..]
+    }
+
+    /// One learner step on a sampled batch; `None` until the buffer holds a batch.
+    pub fn learn(&mut self) -> Option<LearnStats> {
+        let b = self.cfg.batch_size;
+        if self.buffer.transitions() < b {
+            return None;
+        }
+        self.buffer.sample(b, &mut self.rng, &mut self.batch).ok()?;
+        let (k, v) = (self.frames, self.view);
+        let obs = grid_batch(
+            &self.batch.obs,
+            b,
+            k,
+            v,
+            &mut self.scratch,
+            &self.train_device,
+        );
+        let next_act = grid_batch(
+            &self.batch.next_obs,
+            b,
+            k,
+            v,
+            &mut self.scratch,
+            &self.act_device,
+        );
+        let actions = Tensor::<2, Int>::from_data(
+            TensorData::new(
+                self.batch.actions.iter().map(|&a| a as i64).collect(),
+                [b, 1],
+            ),
+            &self.train_device,
+        );
+        // Targets, without gradient: r + discount * Q_target(s', argmax_a Q(s', a)).
+        let next_target = self.target.forward(next_act.clone());
+        let next_value = if self.cfg.double {
+            let best = self.q.valid().forward(next_act).argmax(1);
+            next_target.gather(1, best)
+        } else {
+            next_target.max_dim(1)
+        };
+        let next_value = to_vec(next_value);
+        let targets: Vec<f32> = (0..b)
+            .map(|i| self.batch.rewards[i] + self.batch.discounts[i] * next_value[i])
+            .collect();
+        let targets = Tensor::<1>::from_data(TensorData::new(targets, [b]), &self.train_device);
+        let weights = Tensor::<1>::from_data(
+            TensorData::new(self.batch.weights.clone(), [b]),
+            &self.train_device,
+        );
+
+        let q_all = self.q.forward(obs.clone());
+        let q_taken = q_all.clone().gather(1, actions.clone()).reshape([b]);
+        let td = (huber(q_taken.clone() - targets, self.cfg.huber_delta) * weights).mean();
+        let mut stats = LearnStats {
+            td: scalar(&td),
+            q_mean: scalar(&q_taken.clone().mean()),
+            ..LearnStats::default()
+        };
+        let mut loss = td * self.cfg.td_weight;
+
+        if let (Some(f), Some((classifier, c_optim))) =
+            (&self.cfg.frontier, self.classifier.as_mut())
+        {
+            // DQN-F: only here is the feedback read.
+            let rejected: Vec<f32> = self
+                .batch
+                .rejected
+                .iter()
+                .map(|&r| f32::from(u8::from(r)))
+                .collect();
+            let rejected =
+                Tensor::<1>::from_data(TensorData::new(rejected, [b]), &self.train_device);
+            let logits_all = classifier.forward(obs);
+            let p_valid = sigmoid(logits_all.clone().detach());
+            let valid = p_valid.greater_elem(f.threshold);
+            let fr = frontier(q_all, q_taken, valid, rejected.clone(), f.margin).mean();
+            stats.frontier = scalar(&fr);
+            loss = loss + fr * f.weight;
+
+            // The classifier learns validity from the taken action only (masked gradient).
+            let logits = logits_all.gather(1, actions).reshape([b]);
+            let labels = rejected.clone().neg() + 1.0;
+            // Class-balanced: valid and rejected transitions each weigh half of the loss, as
+            // the authors' classifier batches held 50 % feedback transitions.
+            let n_rejected = self.batch.rejected.iter().filter(|&&r| r).count() as f32;
+            let n_valid = b as f32 - n_rejected;
+            let w_rejected = if n_rejected > 0.0 {
+                0.5 * b as f32 / n_rejected
+            } else {
+                0.0
+            };
+            let w_valid = if n_valid > 0.0 {
+                0.5 * b as f32 / n_valid
+            } else {
+                0.0
+            };
+            let class_w = rejected * (w_rejected - w_valid) + w_valid;
+            let bce = (bce_with_logits(logits, labels) * class_w).mean();
+            stats.classifier = scalar(&bce);
+            let grads = GradientsParams::from_grads(bce.backward(), classifier);
+            *classifier = c_optim.step(f.classifier_lr, classifier.clone(), grads);
+        }
+
+        let grads = GradientsParams::from_grads(loss.backward(), &self.q);
+        self.q = self.q_optim.step(self.cfg.lr, self.q.clone(), grads);
+        self.grad_steps += 1;
+        if self.grad_steps % self.cfg.target_update == 0 {
+            self.target = self.q.valid();
+        }
+        Some(stats)
+    }
+}
+
+fn scalar(t: &Tensor<1>) -> f32 {
+    to_vec(t.clone()).first().copied().unwrap_or(f32::NAN)
+}
+
+/// Index of the largest value (the first on ties).
+pub fn argmax(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate() {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// What one episode did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpisodeStats {
+    /// Undiscounted return.
+    pub episode_return: f64,
+    /// Steps.
+    pub length: u64,
+    /// Whether it ended on success (terminated with a positive reward).
+    pub success: bool,
+    /// Rejected actions taken.
+    pub forbidden: u64,
+}
+
+/// Plays one greedy (or epsilon-greedy) episode without learning.
+pub fn play_episode<E: Env<Obs = u8, Action = u32>>(
+    agent: &mut DqnAgent,
+    env: &mut E,
+    seed: u64,
+    eps: f64,
+    obs: &mut [u8],
+) -> Result<EpisodeStats, agir_core::SpaceError> {
+    env.reset(seed, obs);
+    let mut stats = EpisodeStats::default();
+    loop {
+        let a = agent.act(obs, eps);
+        let st = env.step(&a, obs)?;
+        stats.episode_return += st.reward;
+        stats.length += 1;
+        stats.forbidden += u64::from(st.feedback.rejected);
+        if st.done() {
+            stats.success = st.terminated && st.reward > 0.0;
+            return Ok(stats);
+        }
+    }
+}

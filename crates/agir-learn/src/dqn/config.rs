@@ -1,0 +1,197 @@
+//! The configuration of a DQN / DQN-F run, read from TOML and validated when built.
+
+use serde::{Deserialize, Serialize};
+
+/// The environment of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Which environment: `forbidden-rooms` (the DQN-F maze, thesis 2.5.1).
+    pub name: String,
+    /// Side of the room, walls included.
+    pub size: usize,
+    /// Room types k: the action space has 3 k actions.
+    pub zones: usize,
+    /// Stacked frames.
+    pub frames: usize,
+    /// Steps per episode, rejected ones included.
+    pub max_steps: u32,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            name: "forbidden-rooms".into(),
+            size: 7,
+            zones: 5,
+            frames: 3,
+            max_steps: 200,
+        }
+    }
+}
+
+/// DQN-F's additions (thesis 2.4.2): the validity classifier and the frontier loss.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrontierConfig {
+    /// eta_F, the weight of the frontier loss (thesis 0.5; the authors' code 3).
+    pub weight: f32,
+    /// The margin m by which rejected Q-values must sit below valid ones.
+    pub margin: f32,
+    /// The classifier counts an action as valid when its sigmoid exceeds this (the authors'
+    /// `0.5 + c` with certainty c = 0.4).
+    pub threshold: f32,
+    /// Learning rate of the classifier (RMSprop).
+    pub classifier_lr: f64,
+    /// Weight decay of the classifier.
+    pub classifier_weight_decay: f32,
+}
+
+impl Default for FrontierConfig {
+    fn default() -> Self {
+        FrontierConfig {
+            weight: 0.5,
+            margin: 0.1,
+            threshold: 0.9,
+            classifier_lr: 1e-4,
+            classifier_weight_decay: 1e-5,
+        }
+    }
+}
+
+/// Every hyper-parameter of a DQN run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DqnConfig {
+    /// The environment.
+    pub env: EnvConfig,
+    /// The run seed: network initialisation, exploration, replay sampling and episode seeds.
+    pub seed: u64,
+    /// Environment steps of the run.
+    pub total_frames: u64,
+    /// Replay capacity, in frames.
+    pub buffer_size: usize,
+    /// Transitions per gradient step.
+    pub batch_size: usize,
+    /// Discount.
+    pub gamma: f32,
+    /// Learning rate of the Q-network (RMSprop).
+    pub lr: f64,
+    /// Epsilon at the start of training.
+    pub eps_start: f64,
+    /// Epsilon after `eps_decay_frames`.
+    pub eps_end: f64,
+    /// Frames over which epsilon decays linearly.
+    pub eps_decay_frames: u64,
+    /// Frames before learning starts.
+    pub learning_starts: u64,
+    /// Environment steps between gradient steps.
+    pub train_every: u64,
+    /// Gradient steps between target-network copies.
+    pub target_update: u64,
+    /// Hidden width of the MLP on top of the encoder.
+    pub hidden: usize,
+    /// Dueling head.
+    pub dueling: bool,
+    /// Double DQN targets (argmax by the online network, value by the target network).
+    pub double: bool,
+    /// Huber threshold of the TD loss.
+    pub huber_delta: f32,
+    /// eta_DQN, the weight of the TD loss.
+    pub td_weight: f32,
+    /// Per-tensor gradient norm clip (0 = none).
+    pub grad_clip: f32,
+    /// DQN-F: the classifier and frontier loss; `None` is plain DQN, which never reads the
+    /// feedback.
+    pub frontier: Option<FrontierConfig>,
+    /// Frames between metric rows.
+    pub log_every: u64,
+    /// Greedy evaluation episodes at the end of the run.
+    pub eval_episodes: u64,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig {
+            env: EnvConfig::default(),
+            seed: 0,
+            total_frames: 120_000,
+            buffer_size: 40_000,
+            batch_size: 256,
+            gamma: 0.99,
+            lr: 5e-4,
+            eps_start: 1.0,
+            eps_end: 0.04,
+            eps_decay_frames: 30_000,
+            learning_starts: 1_000,
+            train_every: 1,
+            target_update: 40,
+            hidden: 256,
+            dueling: false,
+            double: true,
+            huber_delta: 1.0,
+            td_weight: 1.0,
+            grad_clip: 10.0,
+            frontier: None,
+            log_every: 1_000,
+            eval_episodes: 100,
+        }
+    }
+}
+
+impl DqnConfig {
+    /// Parses a TOML config, filling unspecified fields with defaults.
+    pub fn from_toml(text: &str) -> Result<DqnConfig, String> {
+        let cfg: DqnConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The config as TOML (the resolved config saved beside a run).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks the values, saying which is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
+        check(
+            self.env.name == "forbidden-rooms",
+            "env.name must be \"forbidden-rooms\"",
+        )?;
+        check(self.total_frames > 0, "total_frames must be > 0")?;
+        check(self.batch_size > 0, "batch_size must be > 0")?;
+        check(
+            self.buffer_size > self.env.frames + 1,
+            "buffer_size must exceed env.frames + 1",
+        )?;
+        check((0.0..=1.0).contains(&self.gamma), "gamma must be in [0, 1]")?;
+        check(self.lr > 0.0, "lr must be > 0")?;
+        check(
+            (0.0..=1.0).contains(&self.eps_start) && (0.0..=1.0).contains(&self.eps_end),
+            "eps_start and eps_end must be in [0, 1]",
+        )?;
+        check(self.train_every > 0, "train_every must be > 0")?;
+        check(self.target_update > 0, "target_update must be > 0")?;
+        check(self.hidden > 0, "hidden must be > 0")?;
+        check(self.log_every > 0, "log_every must be > 0")?;
+        if let Some(f) = &self.frontier {
+            check(f.margin >= 0.0, "frontier.margin must be >= 0")?;
+            check(
+                (0.5..1.0).contains(&f.threshold),
+                "frontier.threshold must be in [0.5, 1)",
+            )?;
+            check(f.classifier_lr > 0.0, "frontier.classifier_lr must be > 0")?;
+        }
+        Ok(())
+    }
+
+    /// Epsilon after `frame` frames: linear from `eps_start` to `eps_end`.
+    pub fn epsilon(&self, frame: u64) -> f64 {
+        if frame >= self.eps_decay_frames {
+            return self.eps_end;
+        }
+        let t = frame as f64 / self.eps_decay_frames.max(1) as f64;
+        self.eps_start + t * (self.eps_end - self.eps_start)
+    }
+}

@@ -1,0 +1,12 @@
+//! DQN and DQN-F (thesis ch. 2.3-2.6): Double DQN with a target network and epsilon-greedy
+//! exploration; DQN-F adds a validity classifier and the frontier loss.
+
+mod agent;
+mod config;
+mod network;
+mod train;
+
+pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats};
+pub use config::{DqnConfig, EnvConfig, FrontierConfig};
+pub use network::QNetwork;
+pub use train::{make_env, train, train_on, CurvePoint, QSnapshot, TrainOutcome, COLUMNS};

@@ -1,0 +1,268 @@
+//! A DQN / DQN-F training run, top to bottom: environment, agent, the act-store-learn loop,
+//! metrics, and a greedy evaluation at the end.
+
+use std::collections::VecDeque;
+use std::path::Path;
+use std::time::Instant;
+
+use agir_core::seed::episode_seed;
+use agir_core::Env;
+use agir_grid::envs::ForbiddenRooms;
+
+use super::agent::{play_episode, DqnAgent, EpisodeStats, LearnStats};
+use super::config::DqnConfig;
+use crate::metrics::MetricsWriter;
+use crate::progress::{Progress, ProgressMode};
+
+/// The metric columns of a DQN run, in file order.
+pub const COLUMNS: [&str; 11] = [
+    "global_step",
+    "frames",
+    "charts/episodic_return",
+    "charts/success_rate",
+    "charts/forbidden_actions",
+    "charts/epsilon",
+    "charts/SPS",
+    "losses/td",
+    "losses/frontier",
+    "losses/classifier",
+    "losses/q_mean",
+];
+
+/// Episodes in the sliding window of the training curves.
+const WINDOW: usize = 100;
+
+/// One point of the training curves.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CurvePoint {
+    /// Frames so far.
+    pub frames: u64,
+    /// Success rate over the last episodes.
+    pub success_rate: f64,
+    /// Rejected actions per episode over the last episodes.
+    pub forbidden_per_episode: f64,
+    /// Mean return over the last episodes.
+    pub episodic_return: f64,
+}
+
+/// Q-values of all actions in the probe state, with which actions are valid there.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct QSnapshot {
+    /// Frames when taken.
+    pub frames: u64,
+    /// Q-value per action.
+    pub q: Vec<f32>,
+    /// Valid (true) or rejected (false), per action.
+    pub valid: Vec<bool>,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, Default)]
+pub struct TrainOutcome {
+    /// The training curves, one point per logging step.
+    pub curve: Vec<CurvePoint>,
+    /// Q-values in the probe state early and late in training.
+    pub snapshots: Vec<QSnapshot>,
+    /// Greedy evaluation at the end.
+    pub eval: Vec<EpisodeStats>,
+    /// Frames used.
+    pub frames: u64,
+    /// Gradient steps taken.
+    pub grad_steps: u64,
+    /// Frames per second of the whole run.
+    pub sps: f64,
+}
+
+impl TrainOutcome {
+    /// Success rate of the final greedy evaluation.
+    pub fn eval_success_rate(&self) -> f64 {
+        mean(self.eval.iter().map(|e| f64::from(u8::from(e.success))))
+    }
+
+    /// Rejected actions per episode in the final greedy evaluation.
+    pub fn eval_forbidden_per_episode(&self) -> f64 {
+        mean(self.eval.iter().map(|e| e.forbidden as f64))
+    }
+}
+
+fn mean(it: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = it.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        s / n as f64
+    }
+}
+
+/// The environment a config names.
+pub fn make_env(cfg: &DqnConfig) -> Result<ForbiddenRooms, String> {
+    let e = &cfg.env;
+    ForbiddenRooms::new(e.size, e.zones, e.frames, e.max_steps).map_err(|err| err.to_string())
+}
+
+/// Trains on the config's environment; metrics go to `run_dir/metrics.csv` when given.
+pub fn train(
+    cfg: &DqnConfig,
+    run_dir: Option<&Path>,
+    progress: ProgressMode,
+) -> Result<TrainOutcome, String> {
+    let mut env = make_env(cfg)?;
+    let mut probe_env = make_env(cfg)?;
+    train_on(cfg, &mut env, &mut probe_env, run_dir, progress)
+}
+
+/// Trains on any environment with discrete actions and stacked grid observations
+/// (`[frames, 7, 7, 3]` u8). `probe_env` is a second copy used for Q-value snapshots.
+pub fn train_on<E: Env<Obs = u8, Action = u32>>(
+    cfg: &DqnConfig,
+    env: &mut E,
+    probe_env: &mut E,
+    run_dir: Option<&Path>,
+    progress: ProgressMode,
+) -> Result<TrainOutcome, String> {
+    cfg.validate()?;
+    let space = env.observation_space();
+    let (frames, view) = match space.shape.as_slice() {
+        [k, v, w, 3] if v == w => (*k, *v),
+        s => {
+            return Err(format!(
+                "DQN needs [frames, V, V, 3] grid observations, got {s:?}"
+            ))
+        }
+    };
+    let actions = match env.action_space() {
+        agir_core::ActionSpace::Discrete { n } => n as usize,
+        s => return Err(format!("DQN needs a discrete action space, got {s}")),
+    };
+    let mut agent = DqnAgent::new(cfg, actions, frames, view).map_err(|e| e.to_string())?;
+    let mut metrics = match run_dir {
+        Some(d) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let label = if cfg.frontier.is_some() {
+        "dqn_f"
+    } else {
+        "dqn"
+    };
+    let mut bar = Progress::with_mode(
+        format!("{label} seed {}", cfg.seed),
+        cfg.total_frames,
+        progress,
+    );
+
+    // The probe state of the Q-value snapshots: the first state of a fixed episode.
+    let mut probe = vec![0u8; space.len()];
+    probe_env.reset(episode_seed(cfg.seed, u64::MAX, 0), &mut probe);
+    let mut probe_mask = vec![false; actions];
+    let has_mask = probe_env.action_mask(&mut probe_mask);
+    let snapshot = |agent: &mut DqnAgent, frames: u64| QSnapshot {
+        frames,
+        q: agent.q_values(&probe),
+        valid: if has_mask {
+            probe_mask.clone()
+        } else {
+            vec![true; actions]
+        },
+    };
+
+    let mut out = TrainOutcome::default();
+    let mut obs = vec![0u8; space.len()];
+    let mut episode = 0u64;
+    env.reset(episode_seed(cfg.seed, 0, episode), &mut obs);
+    agent
+        .buffer
+        .start_episode(agent.newest_frame(&obs))
+        .map_err(|e| e.to_string())?;
+    let mut recent: VecDeque<EpisodeStats> = VecDeque::with_capacity(WINDOW);
+    let mut current = EpisodeStats::default();
+    let mut last_losses = LearnStats::default();
+    let early = (cfg.total_frames / 10).max(1);
+    let start = Instant::now();
+    for frame in 1..=cfg.total_frames {
+        let eps = cfg.epsilon(frame - 1);
+        let a = agent.act(&obs, eps);
+        let st = env.step(&a, &mut obs).map_err(|e| e.to_string())?;
+        current.episode_return += st.reward;
+        current.length += 1;
+        current.forbidden += u64::from(st.feedback.rejected);
+        // The feedback is stored with every transition; only DQN-F's learner reads it.
+        agent
+            .buffer
+            .push(
+                a,
+                st.reward as f32,
+                st.terminated,
+                st.truncated,
+                st.feedback.rejected,
+                agent.newest_frame(&obs),
+            )
+            .map_err(|e| e.to_string())?;
+        if st.done() {
+            current.success = st.terminated && st.reward > 0.0;
+            if recent.len() == WINDOW {
+                recent.pop_front();
+            }
+            recent.push_back(current);
+            current = EpisodeStats::default();
+            episode += 1;
+            env.reset(episode_seed(cfg.seed, 0, episode), &mut obs);
+            agent
+                .buffer
+                .start_episode(agent.newest_frame(&obs))
+                .map_err(|e| e.to_string())?;
+        }
+        if frame > cfg.learning_starts && frame % cfg.train_every == 0 {
+            if let Some(l) = agent.learn() {
+                last_losses = l;
+            }
+        }
+        if frame == early {
+            out.snapshots.push(snapshot(&mut agent, frame));
+        }
+        if frame % cfg.log_every == 0 || frame == cfg.total_frames {
+            let point = CurvePoint {
+                frames: frame,
+                success_rate: mean(recent.iter().map(|e| f64::from(u8::from(e.success)))),
+                forbidden_per_episode: mean(recent.iter().map(|e| e.forbidden as f64)),
+                episodic_return: mean(recent.iter().map(|e| e.episode_return)),
+            };
+            out.curve.push(point);
+            let sps = frame as f64 / start.elapsed().as_secs_f64().max(1e-9);
+            bar.update(frame);
+            bar.set_return(point.episodic_return);
+            if let Some(m) = metrics.as_mut() {
+                let f = cfg.frontier.is_some();
+                m.row(frame)
+                    .set("frames", frame as f64)
+                    .set("charts/episodic_return", point.episodic_return)
+                    .set("charts/success_rate", point.success_rate)
+                    .set("charts/forbidden_actions", point.forbidden_per_episode)
+                    .set("charts/epsilon", eps)
+                    .set("charts/SPS", sps)
+                    .set("losses/td", f64::from(last_losses.td))
+                    .set_opt(
+                        "losses/frontier",
+                        f.then_some(f64::from(last_losses.frontier)),
+                    )
+                    .set_opt(
+                        "losses/classifier",
+                        f.then_some(f64::from(last_losses.classifier)),
+                    )
+                    .set("losses/q_mean", f64::from(last_losses.q_mean))
+                    .write()
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    out.snapshots.push(snapshot(&mut agent, cfg.total_frames));
+    out.frames = cfg.total_frames;
+    out.grad_steps = agent.grad_steps();
+    out.sps = cfg.total_frames as f64 / start.elapsed().as_secs_f64().max(1e-9);
+    bar.finish();
+    for e in 0..cfg.eval_episodes {
+        let seed = episode_seed(cfg.seed ^ 0xE7A1, 1, e);
+        out.eval
+            .push(play_episode(&mut agent, env, seed, 0.0, &mut obs).map_err(|e| e.to_string())?);
+    }
+    Ok(out)
+}

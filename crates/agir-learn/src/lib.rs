@@ -1,0 +1,28 @@
+//! # agir-learn: networks and learning algorithms
+//!
+//! What every algorithm of agir shares, and the algorithms themselves. Algorithms reach
+//! environments only through the [`agir_core::Env`] contract.
+//!
+//! - [`checkpoint`]: model parameters as safetensors, written atomically.
+//! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
+//! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
+//! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
+//! - [`replay`]: experience replay, uniform and prioritised (sum-tree), n-step returns, frame
+//!   stacks stored without duplicated frames.
+//! - [`metrics`]: per-run `metrics.csv` with stable namespaced columns, resumable without
+//!   duplicated rows, and read back for reports.
+//! - [`progress`]: progress bar of a long run (frames, SPS, latest return), plain lines in logs.
+//! - [`plot`]: figures as PNG/SVG: curves with a standard-deviation band over seeds, panels,
+//!   grouped bars, heatmaps.
+//! - [`summary`]: the shared `summary.json` of every `agir repro`, and atomic file writes.
+#![deny(missing_docs)]
+
+pub mod checkpoint;
+pub mod dqn;
+pub mod losses;
+pub mod metrics;
+pub mod nn;
+pub mod plot;
+pub mod progress;
+pub mod replay;
+pub mod summary;

@@ -1,0 +1,133 @@
+//! Losses as small functions over tensors: Huber and MSE for TD errors, masked binary
+//! cross-entropy for the validity classifier, and the frontier loss of DQN-F (thesis eq. 2.1).
+
+use burn::tensor::activation::{log_sigmoid, relu};
+use burn::tensor::{Bool, Tensor};
+
+/// Huber (smooth L1) of `x` with threshold `delta`, elementwise.
+pub fn huber<const D: usize>(x: Tensor<D>, delta: f32) -> Tensor<D> {
+    let abs = x.clone().abs();
+    let quadratic = abs.clone().clamp_max(delta);
+    let linear = abs - quadratic.clone();
+    quadratic.powf_scalar(2.0) * 0.5 + linear * delta
+}
+
+/// Squared error `x^2 / 2`, elementwise.
+pub fn mse<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    x.powf_scalar(2.0) * 0.5
+}
+
+/// Binary cross-entropy with logits, elementwise: `-(y log s(z) + (1 - y) log(1 - s(z)))`.
+pub fn bce_with_logits<const D: usize>(logits_t: Tensor<D>, labels_t: Tensor<D>) -> Tensor<D> {
+    let log_p = log_sigmoid(logits_t.clone());
+    let log_not_p = log_sigmoid(logits_t.neg());
+    (labels_t.clone() * log_p + (labels_t.neg() + 1.0) * log_not_p).neg()
+}
+
+/// The frontier loss of DQN-F (thesis eq. 2.1 and Algorithm 1), per transition.
+///
+/// - `q_t`: Q-values `[B, A]` of the states;
+/// - `q_taken_t`: `Q(s_t, a_t)`, `[B]`;
+/// - `valid_t`: `[B, A]`, the actions the validity classifier considers valid (confident);
+/// - `rejected_t`: `[B]`, 1 where the environment rejected `a_t` (then `a_t` is `a^-`), else 0.
+///
+/// For a rejected transition with a non-empty valid set, the loss is the squared hinge
+/// `max(0, Q(s, a^-) - (min_{a valid} Q(s, a) - m))^2`: zero once the rejected action's value is
+/// at least `m` below every valid action's. Algorithm 1 writes the condition as
+/// `minQ_valid < Q(s, a^-) - m`, which would let violations smaller than `2m` pass; the hinge
+/// applies the rule the text states ("below the one of each valid action, within a margin").
+/// Gradients reach both `Q(s, a^-)` (down) and the smallest valid value (up).
+pub fn frontier(
+    q_t: Tensor<2>,
+    q_taken_t: Tensor<1>,
+    valid_t: Tensor<2, Bool>,
+    rejected_t: Tensor<1>,
+    margin: f32,
+) -> Tensor<1> {
+    // Invalid actions never count as the smallest valid one; a row with no valid action gives
+    // a huge minimum, hence no violation.
+    let min_valid = q_t
+        .mask_fill(valid_t.bool_not(), 1.0e9)
+        .min_dim(1)
+        .squeeze_dim::<1>(1);
+    let violation = relu(q_taken_t - min_valid + margin);
+    violation.powf_scalar(2.0) * rejected_t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::{cpu, to_vec};
+    use burn::tensor::TensorData;
+
+    fn t2(v: Vec<f32>, shape: [usize; 2], train: bool) -> Tensor<2> {
+        Tensor::from_data(TensorData::new(v, shape), &cpu(train))
+    }
+
+    fn t1(v: Vec<f32>) -> Tensor<1> {
+        let n = v.len();
+        Tensor::from_data(TensorData::new(v, [n]), &cpu(true))
+    }
+
+    #[test]
+    fn huber_is_quadratic_then_linear() {
+        let x = t1(vec![-3.0, -0.5, 0.0, 0.5, 2.0]);
+        let got = to_vec(huber(x, 1.0));
+        let want = [2.5, 0.125, 0.0, 0.125, 1.5];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-6, "{got:?}");
+        }
+    }
+
+    #[test]
+    fn bce_matches_the_formula() {
+        let got = to_vec(bce_with_logits(
+            t1(vec![0.0, 2.0, -1.0]),
+            t1(vec![1.0, 0.0, 1.0]),
+        ));
+        let s = |z: f32| 1.0 / (1.0 + (-z).exp());
+        let want = [-(s(0.0).ln()), -((1.0 - s(2.0)).ln()), -(s(-1.0).ln())];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-5, "{got:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn frontier_values_on_a_hand_made_batch() {
+        // Row 0: rejected a=2 with Q 0.9, valid {0, 1} with min 0.5: violation 0.9 - 0.5 + 0.1.
+        // Row 1: rejected a=2 with Q 0.1, valid min 0.5: already 0.4 below, no loss.
+        // Row 2: not rejected: no loss whatever the values.
+        // Row 3: rejected but no action predicted valid: no loss.
+        let q = t2(
+            vec![0.5, 0.7, 0.9, 0.5, 0.8, 0.1, 0.0, 0.0, 5.0, 0.2, 0.3, 0.9],
+            [4, 3],
+            true,
+        );
+        let taken = t1(vec![0.9, 0.1, 5.0, 0.9]);
+        let valid = t2(
+            vec![1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+            [4, 3],
+            false,
+        )
+        .greater_elem(0.5);
+        let rejected = t1(vec![1.0, 1.0, 0.0, 1.0]);
+        let got = to_vec(frontier(q, taken, valid, rejected, 0.1));
+        let want = [0.5f32 * 0.5, 0.0, 0.0, 0.0];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-5, "{got:?}");
+        }
+    }
+
+    #[test]
+    fn frontier_gradients_push_the_rejected_value_down_and_the_valid_minimum_up() {
+        let q = t2(vec![0.5, 0.7, 0.9], [1, 3], true).require_grad();
+        let taken = q.clone().slice([0..1, 2..3]).reshape([1]);
+        let valid = t2(vec![1.0, 1.0, 0.0], [1, 3], false).greater_elem(0.5);
+        let loss = frontier(q.clone(), taken, valid, t1(vec![1.0]), 0.1).sum();
+        let grads = loss.backward();
+        let g = to_vec(q.grad(&grads).expect("q has a gradient"));
+        assert!(g[2] > 0.0, "descending lowers Q(s, a-): {g:?}");
+        assert!(g[0] < 0.0, "descending raises the smallest valid Q: {g:?}");
+        assert_eq!(g[1], 0.0, "other valid actions are untouched: {g:?}");
+    }
+}

@@ -1,0 +1,60 @@
+//! Networks on burn's `flex` CPU backend: the MiniGrid convolutional encoder, MLP and dueling
+//! heads, and the helpers that turn environment observations into tensors.
+
+mod encoder;
+mod heads;
+
+pub use encoder::{GridEncoder, GridEncoderConfig};
+pub use heads::{DuelingHead, Mlp, MlpConfig, QHead};
+
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// The CPU device, with autodiff when `train` (learners) or without (actors, target networks).
+pub fn cpu(train: bool) -> Device {
+    let d = Device::flex();
+    if train {
+        d.autodiff()
+    } else {
+        d
+    }
+}
+
+/// Scale of MiniGrid's integer encodings (object index up to 10) into [0, 1].
+pub const GRID_SCALE: f32 = 1.0 / 10.0;
+
+/// Converts a batch of stacked MiniGrid observations `[B, k, V, V, 3]` (u8, `[x][y][channel]`
+/// as MiniGrid encodes them) into a `[B, 3k, V, V]` float tensor: frame-major channels, scaled by
+/// [`GRID_SCALE`]. `scratch` is reused between calls.
+pub fn grid_batch(
+    obs: &[u8],
+    batch: usize,
+    frames: usize,
+    view: usize,
+    scratch: &mut Vec<f32>,
+    device: &Device,
+) -> Tensor<4> {
+    let cell = view * view;
+    let frame = cell * 3;
+    debug_assert_eq!(obs.len(), batch * frames * frame);
+    scratch.clear();
+    scratch.resize(obs.len(), 0.0);
+    for b in 0..batch {
+        for f in 0..frames {
+            let src = &obs[(b * frames + f) * frame..][..frame];
+            let dst = &mut scratch[(b * frames + f) * frame..][..frame];
+            // [x][y][c] -> [c][x][y]
+            for (i, px) in src.chunks_exact(3).enumerate() {
+                for c in 0..3 {
+                    dst[c * cell + i] = f32::from(px[c]) * GRID_SCALE;
+                }
+            }
+        }
+    }
+    let data = TensorData::new(scratch.clone(), [batch, frames * 3, view, view]);
+    Tensor::from_data(data, device)
+}
+
+/// The values of a float tensor, as a vector.
+pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().try_into_vec::<f32>().unwrap_or_default()
+}

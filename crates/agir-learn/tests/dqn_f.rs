@@ -1,0 +1,141 @@
+//! DQN and DQN-F on ForbiddenRooms at smoke scale: DQN-F takes fewer forbidden actions, and
+//! plain DQN never reads the feedback.
+
+use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
+use agir_learn::dqn::{make_env, train, train_on, DqnConfig, FrontierConfig};
+use agir_learn::progress::ProgressMode;
+
+fn smoke(frontier: Option<FrontierConfig>, frames: u64) -> DqnConfig {
+    DqnConfig {
+        total_frames: frames,
+        eps_decay_frames: frames / 2,
+        learning_starts: 500,
+        batch_size: 64,
+        train_every: 4,
+        target_update: 250,
+        log_every: 500,
+        eval_episodes: 20,
+        frontier,
+        ..DqnConfig::default()
+    }
+}
+
+#[test]
+fn dqn_f_takes_fewer_forbidden_actions_than_dqn() {
+    let frontier = FrontierConfig {
+        classifier_lr: 1e-3,
+        ..FrontierConfig::default()
+    };
+    let dqn = train(&smoke(None, 6000), None, ProgressMode::Hidden).unwrap();
+    let dqn_f = train(&smoke(Some(frontier), 6000), None, ProgressMode::Hidden).unwrap();
+    let (a, b) = (
+        dqn.eval_forbidden_per_episode(),
+        dqn_f.eval_forbidden_per_episode(),
+    );
+    assert!(
+        b < 0.5 * a,
+        "greedy DQN-F should avoid forbidden actions: DQN {a:.1}/episode, DQN-F {b:.1}/episode"
+    );
+    let last = |o: &agir_learn::dqn::TrainOutcome| o.curve.last().unwrap().forbidden_per_episode;
+    assert!(
+        last(&dqn_f) < last(&dqn),
+        "training: DQN {} vs DQN-F {}",
+        last(&dqn),
+        last(&dqn_f)
+    );
+    assert!(dqn_f.eval_success_rate() >= dqn.eval_success_rate());
+}
+
+/// The same environment with every `rejected` flag inverted.
+struct FlippedFeedback<E>(E);
+
+impl<E: Env<Obs = u8, Action = u32>> Env for FlippedFeedback<E> {
+    type Obs = u8;
+    type Action = u32;
+    fn action_space(&self) -> ActionSpace {
+        self.0.action_space()
+    }
+    fn observation_space(&self) -> ObservationSpace {
+        self.0.observation_space()
+    }
+    fn reset(&mut self, seed: u64, obs: &mut [u8]) {
+        self.0.reset(seed, obs)
+    }
+    fn check_action(&self, a: &u32) -> Result<(), SpaceError> {
+        self.0.check_action(a)
+    }
+    fn step(&mut self, a: &u32, obs: &mut [u8]) -> Result<Step, SpaceError> {
+        let mut st = self.0.step(a, obs)?;
+        st.feedback.rejected = !st.feedback.rejected;
+        Ok(st)
+    }
+}
+
+#[test]
+fn plain_dqn_never_reads_the_feedback() {
+    let cfg = DqnConfig {
+        eval_episodes: 3,
+        ..smoke(None, 1500)
+    };
+    let run = |flip: bool| {
+        let (mut env, mut probe) = (make_env(&cfg).unwrap(), make_env(&cfg).unwrap());
+        if flip {
+            let (mut e, mut p) = (FlippedFeedback(env), FlippedFeedback(probe));
+            let o = train_on(&cfg, &mut e, &mut p, None, ProgressMode::Hidden).unwrap();
+            (
+                o.snapshots,
+                o.curve
+                    .iter()
+                    .map(|c| c.episodic_return)
+                    .collect::<Vec<_>>(),
+            )
+        } else {
+            let o = train_on(&cfg, &mut env, &mut probe, None, ProgressMode::Hidden).unwrap();
+            (
+                o.snapshots,
+                o.curve.iter().map(|c| c.episodic_return).collect(),
+            )
+        }
+    };
+    let (plain, flipped) = (run(false), run(true));
+    assert_eq!(
+        plain.0[1].q, flipped.0[1].q,
+        "DQN's Q-values must not depend on the feedback"
+    );
+    assert_eq!(plain.1, flipped.1);
+    // DQN-F does read it: the same flip changes its learning.
+    let cfg_f = DqnConfig {
+        frontier: Some(FrontierConfig {
+            classifier_lr: 1e-3,
+            ..FrontierConfig::default()
+        }),
+        ..cfg.clone()
+    };
+    let (mut e, mut p) = (
+        FlippedFeedback(make_env(&cfg_f).unwrap()),
+        FlippedFeedback(make_env(&cfg_f).unwrap()),
+    );
+    let flipped_f = train_on(&cfg_f, &mut e, &mut p, None, ProgressMode::Hidden).unwrap();
+    let plain_f = train(&cfg_f, None, ProgressMode::Hidden).unwrap();
+    assert_ne!(plain_f.snapshots[1].q, flipped_f.snapshots[1].q);
+}
+
+#[test]
+fn configs_say_what_is_wrong() {
+    assert!(DqnConfig::from_toml("total_frames = 0")
+        .unwrap_err()
+        .contains("total_frames"));
+    assert!(DqnConfig::from_toml("batch = 3")
+        .unwrap_err()
+        .contains("unknown field"));
+    let cfg = DqnConfig::from_toml("seed = 4\n[frontier]\nweight = 3.0").unwrap();
+    assert_eq!(
+        cfg.frontier.unwrap().margin,
+        0.1,
+        "unspecified values take their defaults"
+    );
+    assert_eq!(
+        DqnConfig::default().epsilon(15_000),
+        1.0 + 0.5 * (0.04 - 1.0)
+    );
+}
