@@ -224,3 +224,55 @@ fn play_refuses_a_non_terminal() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("interactive terminal"));
 }
+
+#[test]
+fn train_writes_a_run_that_eval_reads_back() {
+    let dir = tmp("run");
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = agir(&[
+        "train",
+        "dqn-f-grid",
+        "--set",
+        "total_frames=600",
+        "--set",
+        "learning_starts=300",
+        "--set",
+        "eval_episodes=2",
+        "--set",
+        "log_every=300",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "q.safetensors",
+        "classifier.safetensors",
+        "result.json",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(csv.starts_with(
+        "global_step,frames,charts/episodic_return,charts/success_rate,charts/forbidden_actions"
+    ));
+    assert_eq!(csv.lines().count(), 3, "header and two rows");
+    let o = agir(&["eval", dir.to_str().unwrap(), "--episodes", "2"]);
+    let out = stdout(&o);
+    assert!(
+        o.status.success() && out.contains("success_rate") && out.contains("forbidden_per_episode"),
+        "{out}"
+    );
+    let again = agir(&["train", "dqn-f-grid", "--out", dir.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already holds a run"));
+    let bad = agir(&[
+        "train",
+        "dqn-f-grid",
+        "--set",
+        "gamma=2",
+        "--out",
+        tmp("bad").to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("gamma must be in [0, 1]"));
+}

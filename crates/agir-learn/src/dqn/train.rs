@@ -259,6 +259,9 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
     out.grad_steps = agent.grad_steps();
     out.sps = cfg.total_frames as f64 / start.elapsed().as_secs_f64().max(1e-9);
     bar.finish();
+    if let Some(d) = run_dir {
+        agent.save(d)?;
+    }
     for e in 0..cfg.eval_episodes {
         let seed = episode_seed(cfg.seed ^ 0xE7A1, 1, e);
         out.eval
