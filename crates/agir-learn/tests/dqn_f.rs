@@ -139,3 +139,68 @@ fn configs_say_what_is_wrong() {
         1.0 + 0.5 * (0.04 - 1.0)
     );
 }
+
+#[test]
+fn a_resumed_run_follows_the_uninterrupted_trajectory() {
+    use agir_learn::dqn::{train_with, RunOptions};
+    let cfg = DqnConfig {
+        checkpoint_every: 800,
+        eval_episodes: 2,
+        frontier: Some(FrontierConfig {
+            classifier_lr: 1e-3,
+            ..FrontierConfig::default()
+        }),
+        ..smoke(None, 2000)
+    };
+    let root = std::env::temp_dir().join(format!("agir-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (a, b) = (root.join("a"), root.join("b"));
+    let opts = |dir| RunOptions {
+        run_dir: Some(dir),
+        progress: ProgressMode::Hidden,
+        ..RunOptions::default()
+    };
+    let full = train_with(&cfg, opts(&a)).unwrap();
+    let part = train_with(
+        &cfg,
+        RunOptions {
+            stop_at: Some(900),
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert!(
+        part.frames >= 900 && part.frames < 2000,
+        "stopped at {}",
+        part.frames
+    );
+    assert!(
+        b.join("checkpoint/replay.json.gz").exists() && b.join("checkpoint/q_optim.bin").exists()
+    );
+    let resumed = train_with(
+        &cfg,
+        RunOptions {
+            resume: true,
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert_eq!(resumed.curve, full.curve, "the same training curve");
+    assert_eq!(resumed.snapshots, full.snapshots, "the same Q-values");
+    assert_eq!(
+        resumed.eval.iter().map(|e| e.forbidden).collect::<Vec<_>>(),
+        full.eval.iter().map(|e| e.forbidden).collect::<Vec<_>>()
+    );
+    // The metrics file has each step once, with the same values (SPS aside).
+    let (ma, mb) = (
+        agir_learn::metrics::read_metrics(&a).unwrap(),
+        agir_learn::metrics::read_metrics(&b).unwrap(),
+    );
+    assert_eq!(ma.column("global_step"), mb.column("global_step"));
+    assert_eq!(ma.column("losses/td"), mb.column("losses/td"));
+    assert_eq!(
+        ma.column("charts/forbidden_actions"),
+        mb.column("charts/forbidden_actions")
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}

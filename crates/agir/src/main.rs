@@ -82,6 +82,10 @@ enum Command {
         /// Run directory (default runs/PRESET-seedN).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Continue the run in --out from its last checkpoint (same config and seed): the
+        /// resumed run follows the trajectory of an uninterrupted one.
+        #[arg(long)]
+        resume: bool,
     },
     /// Evaluate a run's checkpoint greedily: success rate and forbidden actions per episode.
     Eval {
@@ -140,6 +144,18 @@ enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// Training throughput of the DQN-F preset on DoorKey-8x8 with 3 stacked frames.
+    Dqn {
+        /// Frames of the run (learning starts after 1000).
+        #[arg(long, default_value_t = 20_000)]
+        frames: u64,
+        /// CPU threads of the backend.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Mean reset (level generation) time of every registered environment.
     Resets {
         /// Restrict to these ids (repeatable).
@@ -189,7 +205,8 @@ fn main() -> ExitCode {
             seed,
             sets,
             out,
-        } => commands::train::train_cmd(&preset, seed, &sets, out),
+            resume,
+        } => commands::train::train_cmd(&preset, seed, &sets, out, resume),
         Command::Eval { run, episodes } => commands::train::eval_cmd(&run, episodes),
         Command::Repro {
             experiment,
@@ -217,6 +234,14 @@ fn main() -> ExitCode {
         Command::Bench {
             what: BenchWhat::Resets { envs, count, json },
         } => commands::bench::resets(&envs, count, json),
+        Command::Bench {
+            what:
+                BenchWhat::Dqn {
+                    frames,
+                    threads,
+                    json,
+                },
+        } => commands::bench::dqn(frames, threads, json),
     };
     match result {
         Ok(code) => code,

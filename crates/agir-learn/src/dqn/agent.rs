@@ -9,7 +9,7 @@ use burn::optim::{GradientsParams, ModuleOptimizer, RmsPropConfig};
 use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64Mcg;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::config::DqnConfig;
 use super::network::QNetwork;
@@ -18,7 +18,7 @@ use crate::nn::{cpu, grid_batch, to_vec};
 use crate::replay::{Batch, NStep, ReplayBuffer, ReplayConfig, ReplayError};
 
 /// The losses of one learner step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LearnStats {
     /// Mean TD loss.
     pub td: f32,
@@ -46,7 +46,7 @@ pub struct DqnAgent {
     /// The replay buffer (frames stored once, stacks rebuilt at sampling).
     pub buffer: ReplayBuffer,
     batch: Batch,
-    rng: Pcg64Mcg,
+    rng: Xoshiro256PlusPlus,
     scratch: Vec<f32>,
     grad_steps: u64,
 }
@@ -113,7 +113,7 @@ impl DqnAgent {
             classifier,
             buffer,
             batch: Batch::new(),
-            rng: Pcg64Mcg::seed_from_u64(cfg.seed ^ 0x5EED_D09F),
+            rng: Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x5EED_D09F),
             scratch: Vec::new(),
             grad_steps: 0,
         })
@@ -139,6 +139,78 @@ impl DqnAgent {
             crate::checkpoint::load_module(&mut inner, &dir.join("classifier.safetensors"))?;
             *c = inner.to_device(&self.train_device);
         }
+        Ok(())
+    }
+
+    /// Saves everything training needs to continue exactly: networks (safetensors), optimiser
+    /// states, the replay buffer and the random stream. Writes into `dir` (created).
+    pub fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), String> {
+        use std::io::Write;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        // The exported model (safetensors), and the training modules as burnpack records, which
+        // keep the parameter ids the optimiser states are keyed by.
+        self.save(dir)?;
+        let record = |m: QNetwork, name: &str| {
+            m.save_file(dir.join(name))
+                .map_err(|e| format!("cannot save {name}: {e:?}"))
+        };
+        record(self.q.clone(), "q.bpk")?;
+        record(self.target.clone(), "target.bpk")?;
+        if let Some((c, _)) = &self.classifier {
+            record(c.clone(), "classifier.bpk")?;
+        }
+        self.q_optim
+            .save(dir.join("q_optim.bin"))
+            .map_err(|e| format!("cannot save the optimiser: {e:?}"))?;
+        if let Some((_, o)) = &self.classifier {
+            o.save(dir.join("classifier_optim.bin"))
+                .map_err(|e| format!("cannot save the classifier optimiser: {e:?}"))?;
+        }
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        serde_json::to_writer(&mut gz, &self.buffer).map_err(|e| e.to_string())?;
+        gz.flush().map_err(|e| e.to_string())?;
+        let bytes = gz.finish().map_err(|e| e.to_string())?;
+        crate::summary::write_atomic(dir.join("replay.json.gz"), &bytes)
+            .map_err(|e| e.to_string())?;
+        let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
+        crate::summary::write_atomic(dir.join("agent.json"), state.to_string().as_bytes())
+            .map_err(|e| e.to_string())
+    }
+
+    /// Restores a checkpoint written by [`DqnAgent::save_checkpoint`] into an agent built with the
+    /// same config.
+    pub fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), String> {
+        let restore = |m: QNetwork, name: &str| {
+            m.try_load_file(dir.join(name))
+                .map_err(|e| format!("cannot load {name}: {e:?}"))
+        };
+        self.q = restore(self.q.clone(), "q.bpk")?;
+        self.target = restore(self.target.clone(), "target.bpk")?;
+        if let Some((c, _)) = self.classifier.as_mut() {
+            *c = restore(c.clone(), "classifier.bpk")?;
+        }
+        let q_optim = std::mem::replace(&mut self.q_optim, rmsprop(0.0, None));
+        self.q_optim = q_optim
+            .load(dir.join("q_optim.bin"))
+            .map_err(|e| format!("cannot load the optimiser: {e:?}"))?;
+        if let Some((_, o)) = self.classifier.as_mut() {
+            let old = std::mem::replace(o, rmsprop(0.0, None));
+            *o = old
+                .load(dir.join("classifier_optim.bin"))
+                .map_err(|e| format!("cannot load the classifier optimiser: {e:?}"))?;
+        }
+        let file = std::fs::File::open(dir.join("replay.json.gz"))
+            .map_err(|e| format!("cannot read the replay buffer: {e}"))?;
+        self.buffer =
+            serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
+                .map_err(|e| format!("corrupt replay buffer: {e}"))?;
+        let text = std::fs::read_to_string(dir.join("agent.json")).map_err(|e| e.to_string())?;
+        let state: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        self.grad_steps = state["grad_steps"]
+            .as_u64()
+            .ok_or("agent.json: no grad_steps")?;
+        self.rng = serde_json::from_value(state["rng"].clone()).map_err(|e| e.to_string())?;
         Ok(())
     }
 
@@ -315,7 +387,7 @@ pub fn argmax(values: &[f32]) -> usize {
 }
 
 /// What one episode did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeStats {
     /// Undiscounted return.
     pub episode_return: f64,

@@ -108,6 +108,8 @@ pub struct DqnConfig {
     pub log_every: u64,
     /// Greedy evaluation episodes at the end of the run.
     pub eval_episodes: u64,
+    /// Frames between checkpoints (taken at the next episode boundary; 0 = none).
+    pub checkpoint_every: u64,
 }
 
 impl Default for DqnConfig {
@@ -135,6 +137,7 @@ impl Default for DqnConfig {
             frontier: None,
             log_every: 1_000,
             eval_episodes: 100,
+            checkpoint_every: 20_000,
         }
     }
 }

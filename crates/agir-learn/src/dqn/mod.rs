@@ -9,4 +9,7 @@ mod train;
 pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats};
 pub use config::{DqnConfig, EnvConfig, FrontierConfig};
 pub use network::QNetwork;
-pub use train::{make_env, train, train_on, CurvePoint, QSnapshot, TrainOutcome, COLUMNS};
+pub use train::{
+    make_env, train, train_agent_on, train_on, train_with, CurvePoint, QSnapshot, RunOptions,
+    TrainOutcome, COLUMNS,
+};

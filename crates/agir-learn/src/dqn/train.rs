@@ -8,6 +8,7 @@ use std::time::Instant;
 use agir_core::seed::episode_seed;
 use agir_core::Env;
 use agir_grid::envs::ForbiddenRooms;
+use serde::{Deserialize, Serialize};
 
 use super::agent::{play_episode, DqnAgent, EpisodeStats, LearnStats};
 use super::config::DqnConfig;
@@ -33,7 +34,7 @@ pub const COLUMNS: [&str; 11] = [
 const WINDOW: usize = 100;
 
 /// One point of the training curves.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CurvePoint {
     /// Frames so far.
     pub frames: u64,
@@ -46,7 +47,7 @@ pub struct CurvePoint {
 }
 
 /// Q-values of all actions in the probe state, with which actions are valid there.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct QSnapshot {
     /// Frames when taken.
     pub frames: u64,
@@ -71,6 +72,10 @@ pub struct TrainOutcome {
     pub grad_steps: u64,
     /// Frames per second of the whole run.
     pub sps: f64,
+    /// Frames per second once learning had started (acting, storing and learning).
+    pub learning_sps: f64,
+    /// Gradient steps per second once learning had started.
+    pub grad_steps_per_sec: f64,
 }
 
 impl TrainOutcome {
@@ -100,15 +105,51 @@ pub fn make_env(cfg: &DqnConfig) -> Result<ForbiddenRooms, String> {
     ForbiddenRooms::new(e.size, e.zones, e.frames, e.max_steps).map_err(|err| err.to_string())
 }
 
+/// How a run is driven, besides its config.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunOptions<'a> {
+    /// Where metrics and checkpoints go (none: nothing is written).
+    pub run_dir: Option<&'a Path>,
+    /// How progress is shown.
+    pub progress: ProgressMode,
+    /// Continue from `run_dir/checkpoint` if there is one.
+    pub resume: bool,
+    /// Stop right after the first checkpoint written at or after this frame (to test resume).
+    pub stop_at: Option<u64>,
+}
+
+/// The loop's own state in a checkpoint (the small JSON beside the tensors).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct LoopState {
+    frame: u64,
+    episode: u64,
+    recent: Vec<EpisodeStats>,
+    curve: Vec<CurvePoint>,
+    snapshots: Vec<QSnapshot>,
+    last_losses: LearnStats,
+}
+
 /// Trains on the config's environment; metrics go to `run_dir/metrics.csv` when given.
 pub fn train(
     cfg: &DqnConfig,
     run_dir: Option<&Path>,
     progress: ProgressMode,
 ) -> Result<TrainOutcome, String> {
+    train_with(
+        cfg,
+        RunOptions {
+            run_dir,
+            progress,
+            ..RunOptions::default()
+        },
+    )
+}
+
+/// Trains on the config's environment with explicit [`RunOptions`].
+pub fn train_with(cfg: &DqnConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, String> {
     let mut env = make_env(cfg)?;
     let mut probe_env = make_env(cfg)?;
-    train_on(cfg, &mut env, &mut probe_env, run_dir, progress)
+    train_agent_on(cfg, &mut env, &mut probe_env, opts).map(|(o, _)| o)
 }
 
 /// Trains on any environment with discrete actions and stacked grid observations
@@ -120,6 +161,22 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
     run_dir: Option<&Path>,
     progress: ProgressMode,
 ) -> Result<TrainOutcome, String> {
+    let opts = RunOptions {
+        run_dir,
+        progress,
+        ..RunOptions::default()
+    };
+    train_agent_on(cfg, env, probe_env, opts).map(|(o, _)| o)
+}
+
+/// [`train_on`], also returning the trained agent.
+pub fn train_agent_on<E: Env<Obs = u8, Action = u32>>(
+    cfg: &DqnConfig,
+    env: &mut E,
+    probe_env: &mut E,
+    opts: RunOptions<'_>,
+) -> Result<(TrainOutcome, DqnAgent), String> {
+    let (run_dir, progress) = (opts.run_dir, opts.progress);
     cfg.validate()?;
     let space = env.observation_space();
     let (frames, view) = match space.shape.as_slice() {
@@ -135,9 +192,21 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
         s => return Err(format!("DQN needs a discrete action space, got {s}")),
     };
     let mut agent = DqnAgent::new(cfg, actions, frames, view).map_err(|e| e.to_string())?;
-    let mut metrics = match run_dir {
-        Some(d) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
-        None => None,
+    let checkpoint_dir = run_dir.map(|d| d.join("checkpoint"));
+    let resumed: Option<LoopState> = match (&checkpoint_dir, opts.resume) {
+        (Some(c), true) if c.join("loop.json").exists() => {
+            agent.load_checkpoint(c)?;
+            let text = std::fs::read_to_string(c.join("loop.json")).map_err(|e| e.to_string())?;
+            Some(serde_json::from_str(&text).map_err(|e| format!("corrupt checkpoint: {e}"))?)
+        }
+        _ => None,
+    };
+    let mut metrics = match (run_dir, &resumed) {
+        (Some(d), Some(st)) => {
+            Some(MetricsWriter::resume(d, &COLUMNS, st.frame).map_err(|e| e.to_string())?)
+        }
+        (Some(d), None) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        _ => None,
     };
     let label = if cfg.frontier.is_some() {
         "dqn_f"
@@ -167,18 +236,33 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
 
     let mut out = TrainOutcome::default();
     let mut obs = vec![0u8; space.len()];
-    let mut episode = 0u64;
+    let state = resumed.unwrap_or_default();
+    let first_frame = state.frame + 1;
+    let mut episode = state.episode;
+    let mut recent: VecDeque<EpisodeStats> = state.recent.into_iter().collect();
+    out.curve = state.curve;
+    out.snapshots = state.snapshots;
+    let mut last_losses = state.last_losses;
     env.reset(episode_seed(cfg.seed, 0, episode), &mut obs);
-    agent
-        .buffer
-        .start_episode(agent.newest_frame(&obs))
-        .map_err(|e| e.to_string())?;
-    let mut recent: VecDeque<EpisodeStats> = VecDeque::with_capacity(WINDOW);
+    if first_frame == 1 {
+        agent
+            .buffer
+            .start_episode(agent.newest_frame(&obs))
+            .map_err(|e| e.to_string())?;
+    }
     let mut current = EpisodeStats::default();
-    let mut last_losses = LearnStats::default();
+    let mut next_checkpoint = match cfg.checkpoint_every {
+        0 => u64::MAX,
+        c => (first_frame / c + 1) * c,
+    };
     let early = (cfg.total_frames / 10).max(1);
+
     let start = Instant::now();
-    for frame in 1..=cfg.total_frames {
+    let mut learning_start: Option<Instant> = None;
+    for frame in first_frame..=cfg.total_frames {
+        if frame == cfg.learning_starts + 1 {
+            learning_start = Some(Instant::now());
+        }
         let eps = cfg.epsilon(frame - 1);
         let a = agent.act(&obs, eps);
         let st = env.step(&a, &mut obs).map_err(|e| e.to_string())?;
@@ -210,6 +294,26 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
                 .buffer
                 .start_episode(agent.newest_frame(&obs))
                 .map_err(|e| e.to_string())?;
+            // Checkpoints are taken between episodes, where the environment's state is its
+            // episode seed, so that a resumed run continues the same trajectory.
+            if frame >= next_checkpoint {
+                if let Some(c) = &checkpoint_dir {
+                    let st = LoopState {
+                        frame,
+                        episode,
+                        recent: recent.iter().copied().collect(),
+                        curve: out.curve.clone(),
+                        snapshots: out.snapshots.clone(),
+                        last_losses,
+                    };
+                    write_checkpoint(&agent, &st, c)?;
+                    if opts.stop_at.is_some_and(|s| frame >= s) {
+                        out.frames = frame;
+                        return Ok((out, agent));
+                    }
+                }
+                next_checkpoint = (frame / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+            }
         }
         if frame > cfg.learning_starts && frame % cfg.train_every == 0 {
             if let Some(l) = agent.learn() {
@@ -258,6 +362,11 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
     out.frames = cfg.total_frames;
     out.grad_steps = agent.grad_steps();
     out.sps = cfg.total_frames as f64 / start.elapsed().as_secs_f64().max(1e-9);
+    if let Some(t) = learning_start {
+        let secs = t.elapsed().as_secs_f64().max(1e-9);
+        out.learning_sps = (cfg.total_frames - cfg.learning_starts) as f64 / secs;
+        out.grad_steps_per_sec = out.grad_steps as f64 / secs;
+    }
     bar.finish();
     if let Some(d) = run_dir {
         agent.save(d)?;
@@ -267,5 +376,23 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
         out.eval
             .push(play_episode(&mut agent, env, seed, 0.0, &mut obs).map_err(|e| e.to_string())?);
     }
-    Ok(out)
+    Ok((out, agent))
+}
+
+/// Writes a checkpoint atomically: into a fresh sibling directory, then swapped into place.
+fn write_checkpoint(agent: &DqnAgent, st: &LoopState, dir: &Path) -> Result<(), String> {
+    let tmp = dir.with_extension("tmp");
+    let old = dir.with_extension("old");
+    let _ = std::fs::remove_dir_all(&tmp);
+    agent.save_checkpoint(&tmp)?;
+    let json = serde_json::to_string(st).map_err(|e| e.to_string())?;
+    crate::summary::write_atomic(tmp.join("loop.json"), json.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_dir_all(&old);
+    if dir.exists() {
+        std::fs::rename(dir, &old).map_err(|e| format!("cannot move {}: {e}", dir.display()))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(|e| format!("cannot move {}: {e}", tmp.display()))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
 }

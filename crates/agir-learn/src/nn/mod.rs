@@ -1,11 +1,21 @@
 //! Networks on burn's `flex` CPU backend: the MiniGrid convolutional encoder, MLP and dueling
 //! heads, and the helpers that turn environment observations into tensors.
 
+mod attention;
 mod encoder;
 mod heads;
+mod recurrent;
 
+pub use attention::{AttentionPooling, AttentionPoolingConfig};
+/// Word embeddings: burn's lookup table (`[vocab, dim]`, `N(0, 1)` initialised), token ids
+/// `[B, T]` to `[B, T, dim]`.
+pub use burn::nn::{Embedding, EmbeddingConfig};
 pub use encoder::{GridEncoder, GridEncoderConfig};
 pub use heads::{DuelingHead, Mlp, MlpConfig, QHead};
+pub use recurrent::{
+    reset_rows, GruCell, LstmCell, LstmState, RecurrentConfig, SequenceEncoder,
+    SequenceEncoderConfig,
+};
 
 use burn::tensor::{Device, Tensor, TensorData};
 

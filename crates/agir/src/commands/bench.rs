@@ -177,3 +177,59 @@ pub fn resets(envs: &[String], count: u32, json: bool) -> Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// `agir bench dqn`: training throughput of the DQN-F preset on DoorKey-8x8 with 3 stacked
+/// frames (the workload of `scripts/bench_dqn_torch.py`): frames and gradient steps per second
+/// once learning has started, and the learner step alone.
+pub fn dqn(frames: u64, threads: usize, json: bool) -> Result<ExitCode> {
+    use agir_core::wrappers::FrameStack;
+    use agir_learn::dqn::{train_agent_on, DqnConfig, RunOptions};
+    use agir_learn::progress::ProgressMode;
+    ensure!(
+        frames > 1000,
+        "--frames must exceed the 1000 frames before learning starts"
+    );
+    ensure!(threads >= 1, "--threads must be at least 1");
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("cannot set up {threads} threads: {e}"))?;
+    let preset = super::train::PRESETS[1].1;
+    let sets = [
+        format!("total_frames={frames}"),
+        "eval_episodes=0".to_string(),
+    ];
+    let cfg: DqnConfig = super::train::resolve(preset, &sets)?;
+    let id = "MiniGrid-DoorKey-8x8-v0";
+    let mut env = FrameStack::new(make_env(id)?, 3)?;
+    let mut probe = FrameStack::new(make_env(id)?, 3)?;
+    let (out, mut agent) = train_agent_on(
+        &cfg,
+        &mut env,
+        &mut probe,
+        RunOptions {
+            progress: ProgressMode::Hidden,
+            ..RunOptions::default()
+        },
+    )
+    .map_err(|e| anyhow::anyhow!(e))?;
+    let steps = 200;
+    let start = Instant::now();
+    for _ in 0..steps {
+        agent.learn();
+    }
+    let learner_ms = start.elapsed().as_secs_f64() * 1e3 / f64::from(steps);
+    let line = serde_json::json!({
+        "impl": "agir", "env": id, "frames_per_sec": out.learning_sps,
+        "grad_steps_per_sec": out.grad_steps_per_sec, "learner_step_ms": learner_ms, "threads": threads,
+    });
+    if json {
+        println!("{line}");
+    } else {
+        println!("DQN-F preset on {id} (3 stacked frames), {threads} thread(s), {frames} frames");
+        println!("frames/s (learning)  {:.0}", out.learning_sps);
+        println!("grad steps/s         {:.1}", out.grad_steps_per_sec);
+        println!("learner step         {learner_ms:.3} ms");
+    }
+    Ok(ExitCode::SUCCESS)
+}

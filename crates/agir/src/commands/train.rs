@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use agir_learn::dqn::{make_env, play_episode, train, DqnAgent, DqnConfig, TrainOutcome};
+use agir_learn::dqn::{
+    make_env, play_episode, train_with, DqnAgent, DqnConfig, RunOptions, TrainOutcome,
+};
 use agir_learn::progress::ProgressMode;
 use agir_learn::summary::write_atomic;
 use anyhow::{bail, Context, Result};
@@ -69,15 +71,52 @@ pub fn read_preset(path: &Path) -> Result<String> {
 
 /// Trains one run into `dir`: resolved config, metrics, checkpoint and result.
 pub fn run_into(cfg: &DqnConfig, dir: &Path, progress: ProgressMode) -> Result<TrainOutcome> {
-    if dir.join("metrics.csv").exists() {
-        bail!(
-            "{} already holds a run: give another --out or remove it",
-            dir.display()
-        );
+    run_or_resume(cfg, dir, progress, false)
+}
+
+/// [`run_into`], or with `resume` the continuation of the run in `dir` from its checkpoint.
+pub fn run_or_resume(
+    cfg: &DqnConfig,
+    dir: &Path,
+    progress: ProgressMode,
+    resume: bool,
+) -> Result<TrainOutcome> {
+    if resume {
+        let saved = std::fs::read_to_string(dir.join("config.toml")).with_context(|| {
+            format!("--resume: {} holds no run (no config.toml)", dir.display())
+        })?;
+        let saved =
+            DqnConfig::from_toml(&saved).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+        if &saved != cfg {
+            bail!(
+                "--resume: the config differs from the one {} was started with; resume with the same preset, --seed and --set values",
+                dir.display()
+            );
+        }
+        if !dir.join("checkpoint").exists() {
+            eprintln!(
+                "no checkpoint in {} yet: starting from the beginning",
+                dir.display()
+            );
+            let _ = std::fs::remove_file(dir.join("metrics.csv"));
+        }
+    } else {
+        if dir.join("metrics.csv").exists() {
+            bail!(
+                "{} already holds a run: give another --out, --resume it, or remove it",
+                dir.display()
+            );
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_atomic(dir.join("config.toml"), cfg.to_toml().as_bytes())?;
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(dir.join("config.toml"), cfg.to_toml().as_bytes())?;
-    let out = train(cfg, Some(dir), progress).map_err(|e| anyhow::anyhow!(e))?;
+    let opts = RunOptions {
+        run_dir: Some(dir),
+        progress,
+        resume,
+        stop_at: None,
+    };
+    let out = train_with(cfg, opts).map_err(|e| anyhow::anyhow!(e))?;
     let result = serde_json::json!({
         "frames": out.frames,
         "grad_steps": out.grad_steps,
@@ -99,6 +138,7 @@ pub fn train_cmd(
     seed: Option<u64>,
     sets: &[String],
     out: Option<PathBuf>,
+    resume: bool,
 ) -> Result<ExitCode> {
     let mut cfg = resolve(&read_preset(preset)?, sets)?;
     if let Some(s) = seed {
@@ -106,7 +146,7 @@ pub fn train_cmd(
     }
     let stem = preset.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
     let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/{stem}-seed{}", cfg.seed)));
-    let o = run_into(&cfg, &dir, ProgressMode::Auto)?;
+    let o = run_or_resume(&cfg, &dir, ProgressMode::Auto, resume)?;
     println!("run {}", dir.display());
     println!("frames {} ({:.0} frames/s)", o.frames, o.sps);
     println!("success_rate {:.3}", o.eval_success_rate());
