@@ -36,14 +36,21 @@ pub fn bce_with_logits<const D: usize>(logits_t: Tensor<D>, labels_t: Tensor<D>)
 /// at least `m` below every valid action's. Algorithm 1 writes the condition as
 /// `minQ_valid < Q(s, a^-) - m`, which would let violations smaller than `2m` pass; the hinge
 /// applies the rule the text states ("below the one of each valid action, within a margin").
-/// Gradients reach both `Q(s, a^-)` (down) and the smallest valid value (up).
+///
+/// The gradient always pushes `Q(s, a^-)` down. With `raise_valid` it also pushes the smallest
+/// valid value up, as the squared difference of Algorithm 1 does when differentiated through
+/// both terms; without it the valid side is a constant and only the TD loss moves valid values
+/// (agir's default: raising them feeds back through bootstrapped targets and inflates every
+/// Q-value, measured on ForbiddenRooms as mean Q climbing to 1.0 with rewards at most 1).
 pub fn frontier(
     q_t: Tensor<2>,
     q_taken_t: Tensor<1>,
     valid_t: Tensor<2, Bool>,
     rejected_t: Tensor<1>,
     margin: f32,
+    raise_valid: bool,
 ) -> Tensor<1> {
+    let q_t = if raise_valid { q_t } else { q_t.detach() };
     // Invalid actions never count as the smallest valid one; a row with no valid action gives
     // a huge minimum, hence no violation.
     let min_valid = q_t
@@ -111,7 +118,7 @@ mod tests {
         )
         .greater_elem(0.5);
         let rejected = t1(vec![1.0, 1.0, 0.0, 1.0]);
-        let got = to_vec(frontier(q, taken, valid, rejected, 0.1));
+        let got = to_vec(frontier(q, taken, valid, rejected, 0.1, false));
         let want = [0.5f32 * 0.5, 0.0, 0.0, 0.0];
         for (g, w) in got.iter().zip(want) {
             assert!((g - w).abs() < 1e-5, "{got:?}");
@@ -120,14 +127,20 @@ mod tests {
 
     #[test]
     fn frontier_gradients_push_the_rejected_value_down_and_the_valid_minimum_up() {
-        let q = t2(vec![0.5, 0.7, 0.9], [1, 3], true).require_grad();
-        let taken = q.clone().slice([0..1, 2..3]).reshape([1]);
-        let valid = t2(vec![1.0, 1.0, 0.0], [1, 3], false).greater_elem(0.5);
-        let loss = frontier(q.clone(), taken, valid, t1(vec![1.0]), 0.1).sum();
-        let grads = loss.backward();
-        let g = to_vec(q.grad(&grads).expect("q has a gradient"));
-        assert!(g[2] > 0.0, "descending lowers Q(s, a-): {g:?}");
-        assert!(g[0] < 0.0, "descending raises the smallest valid Q: {g:?}");
-        assert_eq!(g[1], 0.0, "other valid actions are untouched: {g:?}");
+        for raise_valid in [true, false] {
+            let q = t2(vec![0.5, 0.7, 0.9], [1, 3], true).require_grad();
+            let taken = q.clone().slice([0..1, 2..3]).reshape([1]);
+            let valid = t2(vec![1.0, 1.0, 0.0], [1, 3], false).greater_elem(0.5);
+            let loss = frontier(q.clone(), taken, valid, t1(vec![1.0]), 0.1, raise_valid).sum();
+            let grads = loss.backward();
+            let g = to_vec(q.grad(&grads).expect("q has a gradient"));
+            assert!(g[2] > 0.0, "descending lowers Q(s, a-): {g:?}");
+            if raise_valid {
+                assert!(g[0] < 0.0, "descending raises the smallest valid Q: {g:?}");
+            } else {
+                assert_eq!(g[0], 0.0, "the valid side is a constant: {g:?}");
+            }
+            assert_eq!(g[1], 0.0, "other valid actions are untouched: {g:?}");
+        }
     }
 }

@@ -333,7 +333,15 @@ impl DqnAgent {
             let logits_all = classifier.forward(obs);
             let p_valid = sigmoid(logits_all.clone().detach());
             let valid = p_valid.greater_elem(f.threshold);
-            let fr = frontier(q_all, q_taken, valid, rejected.clone(), f.margin).mean();
+            let fr = frontier(
+                q_all,
+                q_taken,
+                valid,
+                rejected.clone(),
+                f.margin,
+                f.raise_valid,
+            )
+            .mean();
             stats.frontier = scalar(&fr);
             loss = loss + fr * f.weight;
 

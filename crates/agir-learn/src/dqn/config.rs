@@ -45,6 +45,9 @@ pub struct FrontierConfig {
     pub classifier_lr: f64,
     /// Weight decay of the classifier.
     pub classifier_weight_decay: f32,
+    /// Let the frontier loss also raise the smallest valid Q-value (Algorithm 1 differentiated
+    /// through both terms); off by default, see [`crate::losses::frontier`].
+    pub raise_valid: bool,
 }
 
 impl Default for FrontierConfig {
@@ -55,6 +58,7 @@ impl Default for FrontierConfig {
             threshold: 0.9,
             classifier_lr: 1e-4,
             classifier_weight_decay: 1e-5,
+            raise_valid: false,
         }
     }
 }
