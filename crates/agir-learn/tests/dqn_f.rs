@@ -200,3 +200,43 @@ fn a_resumed_run_follows_the_uninterrupted_trajectory() {
     );
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn dueling_prioritised_n_step_dqn_trains() {
+    let cfg = DqnConfig::from_toml(
+        "total_frames = 1500\nlearning_starts = 300\nbatch_size = 32\ntrain_every = 4\n\
+         dueling = true\nn_step = 3\neval_episodes = 2\n[prioritized]\nalpha = 0.6",
+    )
+    .unwrap();
+    assert_eq!(
+        cfg.prioritized.unwrap().beta0,
+        0.4,
+        "unspecified priority values default"
+    );
+    let (mut env, mut probe) = (make_env(&cfg).unwrap(), make_env(&cfg).unwrap());
+    let (out, agent) = agir_learn::dqn::train_agent_on(
+        &cfg,
+        &mut env,
+        &mut probe,
+        agir_learn::dqn::RunOptions::default(),
+    )
+    .unwrap();
+    assert!(out.grad_steps > 200);
+    assert!(out
+        .snapshots
+        .iter()
+        .all(|s| s.q.iter().all(|q| q.is_finite())));
+    match &agent.buffer {
+        agir_learn::dqn::Memory::Prioritized(p) => {
+            assert!(p.total_priority() > 0.0);
+            // New transitions enter at the largest priority seen; TD errors give others less.
+            let (total, n) = (p.total_priority(), p.transitions() as f64);
+            assert!(
+                total < n * p.max_priority() - 1e-6,
+                "TD errors were given back as priorities: total {total}, {n} transitions, max {}",
+                p.max_priority()
+            );
+        }
+        _ => panic!("the config asked for prioritised replay"),
+    }
+}

@@ -15,7 +15,9 @@ use super::config::DqnConfig;
 use super::network::QNetwork;
 use crate::losses::{bce_with_logits, frontier, huber};
 use crate::nn::{cpu, grid_batch, to_vec};
-use crate::replay::{Batch, NStep, ReplayBuffer, ReplayConfig, ReplayError};
+use crate::replay::{
+    Batch, NStep, PrioritizedReplay, Replay, ReplayBuffer, ReplayConfig, ReplayError,
+};
 
 /// The losses of one learner step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -28,6 +30,57 @@ pub struct LearnStats {
     pub classifier: f32,
     /// Mean Q of the actions taken.
     pub q_mean: f32,
+}
+
+/// The agent's replay: uniform, or prioritised when the config asks for it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub enum Memory {
+    /// Uniform sampling.
+    Uniform(ReplayBuffer),
+    /// Prioritised sampling (sum-tree, importance weights).
+    Prioritized(PrioritizedReplay),
+}
+
+impl Memory {
+    /// The buffer, through the interface both kinds share.
+    pub fn replay(&self) -> &dyn Replay {
+        match self {
+            Memory::Uniform(b) => b,
+            Memory::Prioritized(b) => b,
+        }
+    }
+
+    /// The buffer, mutably.
+    pub fn replay_mut(&mut self) -> &mut dyn Replay {
+        match self {
+            Memory::Uniform(b) => b,
+            Memory::Prioritized(b) => b,
+        }
+    }
+
+    /// See [`Replay::start_episode`].
+    pub fn start_episode(&mut self, first_frame: &[u8]) -> Result<(), ReplayError> {
+        self.replay_mut().start_episode(first_frame)
+    }
+
+    /// See [`Replay::push`].
+    pub fn push(
+        &mut self,
+        action: u32,
+        reward: f32,
+        terminated: bool,
+        truncated: bool,
+        rejected: bool,
+        next_frame: &[u8],
+    ) -> Result<(), ReplayError> {
+        self.replay_mut()
+            .push(action, reward, terminated, truncated, rejected, next_frame)
+    }
+
+    /// See [`Replay::transitions`].
+    pub fn transitions(&self) -> usize {
+        self.replay().transitions()
+    }
 }
 
 /// A DQN or DQN-F agent: networks, optimisers, replay and its random stream.
@@ -44,7 +97,7 @@ pub struct DqnAgent {
     q_optim: ModuleOptimizer,
     classifier: Option<(QNetwork, ModuleOptimizer)>,
     /// The replay buffer (frames stored once, stacks rebuilt at sampling).
-    pub buffer: ReplayBuffer,
+    pub buffer: Memory,
     batch: Batch,
     rng: Xoshiro256PlusPlus,
     scratch: Vec<f32>,
@@ -93,12 +146,19 @@ impl DqnAgent {
             )
         });
         let frame_len = view * view * 3;
-        let buffer = ReplayBuffer::new(ReplayConfig {
+        let replay = ReplayConfig {
             capacity: cfg.buffer_size,
             frame_len,
             frame_stack: frames,
-            n_step: NStep::one_step(cfg.gamma),
-        })?;
+            n_step: NStep {
+                n: cfg.n_step,
+                gamma: cfg.gamma,
+            },
+        };
+        let buffer = match cfg.prioritized {
+            Some(p) => Memory::Prioritized(PrioritizedReplay::new(replay, p)?),
+            None => Memory::Uniform(ReplayBuffer::new(replay)?),
+        };
         Ok(DqnAgent {
             cfg: cfg.clone(),
             actions,
@@ -265,7 +325,10 @@ impl DqnAgent {
         if self.buffer.transitions() < b {
             return None;
         }
-        self.buffer.sample(b, &mut self.rng, &mut self.batch).ok()?;
+        self.buffer
+            .replay()
+            .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)
+            .ok()?;
         let (k, v) = (self.frames, self.view);
         let obs = grid_batch(
             &self.batch.obs,
@@ -310,7 +373,15 @@ impl DqnAgent {
 
         let q_all = self.q.forward(obs.clone());
         let q_taken = q_all.clone().gather(1, actions.clone()).reshape([b]);
-        let td = (huber(q_taken.clone() - targets, self.cfg.huber_delta) * weights).mean();
+        let delta = q_taken.clone() - targets;
+        if matches!(self.buffer, Memory::Prioritized(_)) {
+            let errors = to_vec(delta.clone().detach());
+            let _ = self
+                .buffer
+                .replay_mut()
+                .update_priorities(&self.batch.indices, &errors);
+        }
+        let td = (huber(delta, self.cfg.huber_delta) * weights).mean();
         let mut stats = LearnStats {
             td: scalar(&td),
             q_mean: scalar(&q_taken.clone().mean()),

@@ -97,6 +97,11 @@ pub struct DqnConfig {
     pub hidden: usize,
     /// Dueling head.
     pub dueling: bool,
+    /// Prioritised replay (alpha, beta annealed over `beta_steps` gradient steps); `None` is
+    /// uniform replay.
+    pub prioritized: Option<crate::replay::PriorityConfig>,
+    /// Steps of the returns (1: one-step Q-learning).
+    pub n_step: usize,
     /// Double DQN targets (argmax by the online network, value by the target network).
     pub double: bool,
     /// Huber threshold of the TD loss.
@@ -134,6 +139,8 @@ impl Default for DqnConfig {
             target_update: 40,
             hidden: 256,
             dueling: false,
+            prioritized: None,
+            n_step: 1,
             double: true,
             huber_delta: 1.0,
             td_weight: 1.0,
@@ -181,6 +188,10 @@ impl DqnConfig {
         check(self.train_every > 0, "train_every must be > 0")?;
         check(self.target_update > 0, "target_update must be > 0")?;
         check(self.hidden > 0, "hidden must be > 0")?;
+        check(self.n_step >= 1, "n_step must be >= 1")?;
+        if let Some(p) = &self.prioritized {
+            p.validate().map_err(|e| format!("prioritized: {e}"))?;
+        }
         check(self.log_every > 0, "log_every must be > 0")?;
         if let Some(f) = &self.frontier {
             check(f.margin >= 0.0, "frontier.margin must be >= 0")?;

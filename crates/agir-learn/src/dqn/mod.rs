@@ -6,7 +6,7 @@ mod config;
 mod network;
 mod train;
 
-pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats};
+pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats, Memory};
 pub use config::{DqnConfig, EnvConfig, FrontierConfig};
 pub use network::QNetwork;
 pub use train::{

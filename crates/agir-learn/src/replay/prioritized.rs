@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 /// The hyper-parameters of prioritised replay.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct PriorityConfig {
     /// How much prioritisation is used, in [0, 1] (0 = uniform). Schaul et al. use 0.6 for
     /// proportional prioritisation (Table 3); Rainbow uses 0.5.
