@@ -5,6 +5,15 @@ use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
 use agir_learn::dqn::{make_env, train, train_on, DqnConfig, FrontierConfig};
 use agir_learn::progress::ProgressMode;
 
+/// Training runs in this file take turns: the backend's thread pool is shared by the tests of
+/// one binary, and runs that overlap can split their float reductions differently, which breaks
+/// the bit-for-bit comparisons below.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn smoke(frontier: Option<FrontierConfig>, frames: u64) -> DqnConfig {
     DqnConfig {
         total_frames: frames,
@@ -22,6 +31,7 @@ fn smoke(frontier: Option<FrontierConfig>, frames: u64) -> DqnConfig {
 
 #[test]
 fn dqn_f_takes_fewer_forbidden_actions_than_dqn() {
+    let _serial = serial();
     let frontier = FrontierConfig {
         classifier_lr: 1e-3,
         ..FrontierConfig::default()
@@ -69,6 +79,7 @@ impl<E: Env<Obs = u8, Action = u32>> Env for FlippedFeedback<E> {
 
 #[test]
 fn plain_dqn_never_reads_the_feedback() {
+    let _serial = serial();
     let cfg = DqnConfig {
         eval_episodes: 3,
         ..smoke(None, 1500)
@@ -118,6 +129,7 @@ fn plain_dqn_never_reads_the_feedback() {
 
 #[test]
 fn configs_say_what_is_wrong() {
+    let _serial = serial();
     assert!(DqnConfig::from_toml("total_frames = 0")
         .unwrap_err()
         .contains("total_frames"));
@@ -138,6 +150,7 @@ fn configs_say_what_is_wrong() {
 
 #[test]
 fn a_resumed_run_follows_the_uninterrupted_trajectory() {
+    let _serial = serial();
     use agir_learn::dqn::{train_with, RunOptions};
     let cfg = DqnConfig {
         checkpoint_every: 800,
@@ -203,6 +216,7 @@ fn a_resumed_run_follows_the_uninterrupted_trajectory() {
 
 #[test]
 fn dueling_prioritised_n_step_dqn_trains() {
+    let _serial = serial();
     let cfg = DqnConfig::from_toml(
         "total_frames = 1500\nlearning_starts = 300\nbatch_size = 32\ntrain_every = 4\n\
          dueling = true\nn_step = 3\neval_episodes = 2\n[prioritized]\nalpha = 0.6",

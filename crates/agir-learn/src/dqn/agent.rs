@@ -100,7 +100,6 @@ pub struct DqnAgent {
     pub buffer: Memory,
     batch: Batch,
     rng: Xoshiro256PlusPlus,
-    scratch: Vec<f32>,
     grad_steps: u64,
 }
 
@@ -174,7 +173,6 @@ impl DqnAgent {
             buffer,
             batch: Batch::new(),
             rng: Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x5EED_D09F),
-            scratch: Vec::new(),
             grad_steps: 0,
         })
     }
@@ -281,28 +279,14 @@ impl DqnAgent {
 
     /// Q-values of one stacked observation.
     pub fn q_values(&mut self, obs: &[u8]) -> Vec<f32> {
-        let x = grid_batch(
-            obs,
-            1,
-            self.frames,
-            self.view,
-            &mut self.scratch,
-            &self.act_device,
-        );
+        let x = grid_batch(obs, 1, self.frames, self.view, &self.act_device);
         to_vec(self.q.valid().forward(x))
     }
 
     /// The classifier's validity probabilities for one observation (DQN-F only).
     pub fn validity(&mut self, obs: &[u8]) -> Option<Vec<f32>> {
         let (c, _) = self.classifier.as_ref()?;
-        let x = grid_batch(
-            obs,
-            1,
-            self.frames,
-            self.view,
-            &mut self.scratch,
-            &self.act_device,
-        );
+        let x = grid_batch(obs, 1, self.frames, self.view, &self.act_device);
         Some(to_vec(sigmoid(c.valid().forward(x))))
     }
 
@@ -330,22 +314,8 @@ impl DqnAgent {
             .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)
             .ok()?;
         let (k, v) = (self.frames, self.view);
-        let obs = grid_batch(
-            &self.batch.obs,
-            b,
-            k,
-            v,
-            &mut self.scratch,
-            &self.train_device,
-        );
-        let next_act = grid_batch(
-            &self.batch.next_obs,
-            b,
-            k,
-            v,
-            &mut self.scratch,
-            &self.act_device,
-        );
+        let obs = grid_batch(&self.batch.obs, b, k, v, &self.train_device);
+        let next_act = grid_batch(&self.batch.next_obs, b, k, v, &self.act_device);
         let actions = Tensor::<2, Int>::from_data(
             TensorData::new(
                 self.batch.actions.iter().map(|&a| a as i64).collect(),

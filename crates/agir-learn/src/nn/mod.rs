@@ -34,24 +34,22 @@ pub const GRID_SCALE: f32 = 1.0 / 10.0;
 
 /// Converts a batch of stacked MiniGrid observations `[B, k, V, V, 3]` (u8, `[x][y][channel]`
 /// as MiniGrid encodes them) into a `[B, 3k, V, V]` float tensor: frame-major channels, scaled by
-/// [`GRID_SCALE`]. `scratch` is reused between calls.
+/// [`GRID_SCALE`]. The floats are written once, straight into the buffer the tensor owns.
 pub fn grid_batch(
     obs: &[u8],
     batch: usize,
     frames: usize,
     view: usize,
-    scratch: &mut Vec<f32>,
     device: &Device,
 ) -> Tensor<4> {
     let cell = view * view;
     let frame = cell * 3;
     debug_assert_eq!(obs.len(), batch * frames * frame);
-    scratch.clear();
-    scratch.resize(obs.len(), 0.0);
+    let mut values = vec![0.0f32; obs.len()];
     for b in 0..batch {
         for f in 0..frames {
             let src = &obs[(b * frames + f) * frame..][..frame];
-            let dst = &mut scratch[(b * frames + f) * frame..][..frame];
+            let dst = &mut values[(b * frames + f) * frame..][..frame];
             // [x][y][c] -> [c][x][y]
             for (i, px) in src.chunks_exact(3).enumerate() {
                 for c in 0..3 {
@@ -60,7 +58,7 @@ pub fn grid_batch(
             }
         }
     }
-    let data = TensorData::new(scratch.clone(), [batch, frames * 3, view, view]);
+    let data = TensorData::new(values, [batch, frames * 3, view, view]);
     Tensor::from_data(data, device)
 }
 
