@@ -7,6 +7,7 @@
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
 //! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
+//! - [`optim`]: RMSprop and Adam, learning-rate schedules, global-norm gradient clipping.
 //! - [`replay`]: experience replay, uniform and prioritised (sum-tree), n-step returns, frame
 //!   stacks stored without duplicated frames.
 //! - [`metrics`]: per-run `metrics.csv` with stable namespaced columns, resumable without
@@ -22,6 +23,7 @@ pub mod dqn;
 pub mod losses;
 pub mod metrics;
 pub mod nn;
+pub mod optim;
 pub mod plot;
 pub mod progress;
 pub mod replay;

@@ -1,5 +1,6 @@
 //! Losses as small functions over tensors: Huber and MSE for TD errors, masked binary
-//! cross-entropy for the validity classifier, and the frontier loss of DQN-F (thesis eq. 2.1).
+//! cross-entropy for the validity classifier, and the frontier loss of DQN-F (thesis eq. 2.1) with
+//! the authors' batch variant.
 
 use burn::tensor::activation::{log_sigmoid, relu};
 use burn::tensor::{Bool, Tensor};
@@ -59,6 +60,30 @@ pub fn frontier(
         .squeeze_dim::<1>(1);
     let violation = relu(q_taken_t - min_valid + margin);
     violation.powf_scalar(2.0) * rejected_t
+}
+
+/// The authors' batch variant of the frontier loss (`feedback_frontier_margin` in their code),
+/// per transition, without a classifier.
+///
+/// Over a batch, the "good" transitions are those without feedback and the "bad" ones those
+/// the environment rejected. Each bad `Q(s, a^-)` is pushed down to `min_good - m` and each good
+/// `Q(s, a)` up to `max_bad + m`, where `min_good` and `max_bad` are the smallest good and the
+/// largest bad taken-action values of the batch (constants, as targets). The authors regress
+/// with smooth-L1; here the regression is one-sided (Huber of the hinge, threshold 1), so that
+/// values already on the right side of the frontier are left to the TD loss. A batch with no
+/// good or no bad transition gives zero.
+///
+/// - `q_taken_t`: `Q(s_t, a_t)`, `[B]`;
+/// - `rejected_t`: `[B]`, 1 where the environment rejected `a_t`, else 0.
+pub fn frontier_batch(q_taken_t: Tensor<1>, rejected_t: Tensor<1>, margin: f32) -> Tensor<1> {
+    let q = q_taken_t.clone().detach();
+    let bad = rejected_t.clone().greater_elem(0.5);
+    let good_t = rejected_t.clone().neg() + 1.0;
+    let min_good = q.clone().mask_fill(bad.clone(), 1.0e9).min();
+    let max_bad = q.mask_fill(bad.bool_not(), -1.0e9).max();
+    let down = huber(relu(q_taken_t.clone() - (min_good - margin)), 1.0) * rejected_t;
+    let up = huber(relu((max_bad + margin) - q_taken_t), 1.0) * good_t;
+    down + up
 }
 
 #[cfg(test)]
@@ -141,6 +166,33 @@ mod tests {
                 assert_eq!(g[0], 0.0, "the valid side is a constant: {g:?}");
             }
             assert_eq!(g[1], 0.0, "other valid actions are untouched: {g:?}");
+        }
+    }
+
+    #[test]
+    fn batch_frontier_pushes_bad_below_good_and_good_above_bad() {
+        // Good (no feedback) values 0.2 and 0.6, bad values 0.5 and 0.0; margin 0.1.
+        let q = t1(vec![0.2, 0.6, 0.5, 0.0]).require_grad();
+        let rejected = t1(vec![0.0, 0.0, 1.0, 1.0]);
+        let per = frontier_batch(q.clone(), rejected, 0.1);
+        let got = to_vec(per.clone());
+        // min_good = 0.2: the bad 0.5 sits 0.4 above 0.2 - 0.1, the bad 0.0 is below it.
+        // max_bad = 0.5: the good 0.2 sits 0.4 below 0.5 + 0.1, the good 0.6 is not.
+        let want = [0.5f32 * 0.16, 0.0, 0.5 * 0.16, 0.0];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-5, "{got:?}");
+        }
+        let g = to_vec(q.grad(&per.sum().backward()).unwrap());
+        assert!(g[0] < 0.0, "descending raises the low good value: {g:?}");
+        assert!(g[2] > 0.0, "descending lowers the high bad value: {g:?}");
+        assert_eq!((g[1], g[3]), (0.0, 0.0), "{g:?}");
+    }
+
+    #[test]
+    fn batch_frontier_is_zero_without_both_kinds() {
+        for rejected in [vec![0.0, 0.0], vec![1.0, 1.0]] {
+            let got = to_vec(frontier_batch(t1(vec![0.3, -0.2]), t1(rejected), 0.1));
+            assert_eq!(got, vec![0.0, 0.0]);
         }
     }
 }

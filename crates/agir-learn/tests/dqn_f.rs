@@ -2,7 +2,7 @@
 //! plain DQN never reads the feedback.
 
 use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
-use agir_learn::dqn::{make_env, train, train_on, DqnConfig, FrontierConfig};
+use agir_learn::dqn::{make_env, train, train_on, DqnConfig, FrontierConfig, FrontierVariant};
 use agir_learn::progress::ProgressMode;
 
 /// Training runs in this file take turns: the backend's thread pool is shared by the tests of
@@ -37,19 +37,34 @@ fn dqn_f_takes_fewer_forbidden_actions_than_dqn() {
         ..FrontierConfig::default()
     };
     let dqn = train(&smoke(None, 6000), None, ProgressMode::Hidden).unwrap();
-    let dqn_f = train(&smoke(Some(frontier), 6000), None, ProgressMode::Hidden).unwrap();
+    let dqn_f = train(
+        &smoke(Some(frontier.clone()), 6000),
+        None,
+        ProgressMode::Hidden,
+    )
+    .unwrap();
+    // The authors' batch variant: no classifier, the frontier between the batch's transitions
+    // with and without feedback.
+    let batch = FrontierConfig {
+        variant: FrontierVariant::Batch,
+        ..frontier
+    };
+    let dqn_fb = train(&smoke(Some(batch), 6000), None, ProgressMode::Hidden).unwrap();
     let (a, b) = (
         dqn.eval_forbidden_per_episode(),
         dqn_f.eval_forbidden_per_episode(),
     );
     let last = |o: &agir_learn::dqn::TrainOutcome| o.curve.last().unwrap().forbidden_per_episode;
-    let (ta, tb) = (last(&dqn), last(&dqn_f));
+    let (ta, tb, tc) = (last(&dqn), last(&dqn_f), last(&dqn_fb));
+    let c = dqn_fb.eval_forbidden_per_episode();
     let msg = format!(
-        "forbidden actions per episode, training window: DQN {ta:.1}, DQN-F {tb:.1}; greedy: DQN {a:.1}, DQN-F {b:.1}"
+        "forbidden actions per episode, training window: DQN {ta:.1}, DQN-F {tb:.1}, batch DQN-F {tc:.1}; greedy: DQN {a:.1}, DQN-F {b:.1}, batch DQN-F {c:.1}"
     );
     eprintln!("{msg}");
     assert!(tb < ta, "{msg}");
     assert!(b < a, "{msg}");
+    assert!(tc < ta, "{msg}");
+    assert!(c < a, "{msg}");
 }
 
 /// The same environment with every `rejected` flag inverted.
@@ -146,6 +161,33 @@ fn configs_say_what_is_wrong() {
         DqnConfig::default().epsilon(15_000),
         1.0 + 0.5 * (0.04 - 1.0)
     );
+}
+
+#[test]
+fn adam_with_a_schedule_and_global_clipping_trains() {
+    let _serial = serial();
+    let cfg = DqnConfig::from_toml(
+        "total_frames = 1500\nlearning_starts = 300\nbatch_size = 32\ntrain_every = 4\n\
+         eval_episodes = 2\nlr = 1e-3\ngrad_clip = 1.0\ngrad_clip_mode = \"global\"\n\
+         lr_schedule = { kind = \"linear\", end = 0.0 }\n[optimizer]\nkind = \"adam\"",
+    )
+    .unwrap();
+    assert_eq!(cfg.lr_at(0), 1e-3);
+    assert_eq!(cfg.lr_at(cfg.total_grad_steps()), 0.0);
+    let out = train(&cfg, None, ProgressMode::Hidden).unwrap();
+    assert!(out.grad_steps > 200);
+    assert!(out
+        .snapshots
+        .iter()
+        .all(|s| s.q.iter().all(|q| q.is_finite())));
+    // Adam moved the network: the late Q-values differ from the early ones.
+    assert_ne!(out.snapshots[0].q, out.snapshots[1].q);
+    assert!(DqnConfig::from_toml("[optimizer]\nkind = \"sgd\"")
+        .unwrap_err()
+        .contains("unknown variant"));
+    assert!(DqnConfig::from_toml("grad_clip = -1.0")
+        .unwrap_err()
+        .contains("grad_clip"));
 }
 
 #[test]

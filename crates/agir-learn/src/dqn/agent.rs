@@ -3,18 +3,17 @@
 
 use agir_core::Env;
 use burn::module::Module;
-use burn::optim::decay::WeightDecayConfig;
-use burn::optim::grad_clipping::GradientClippingConfig;
-use burn::optim::{GradientsParams, ModuleOptimizer, RmsPropConfig};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::config::DqnConfig;
+use super::config::{DqnConfig, FrontierVariant};
 use super::network::QNetwork;
-use crate::losses::{bce_with_logits, frontier, huber};
+use crate::losses::{bce_with_logits, frontier, frontier_batch, huber};
 use crate::nn::{cpu, grid_batch, to_vec};
+use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
 use crate::replay::{
     Batch, NStep, PrioritizedReplay, Replay, ReplayBuffer, ReplayConfig, ReplayError,
 };
@@ -103,19 +102,27 @@ pub struct DqnAgent {
     grad_steps: u64,
 }
 
-fn rmsprop(lr_clip: f32, weight_decay: Option<f32>) -> ModuleOptimizer {
-    // The authors' RMSprop (PyTorch defaults: alpha 0.99, eps 1e-8, no momentum).
-    let mut cfg = RmsPropConfig::new()
-        .with_alpha(0.99)
-        .with_momentum(0.0)
-        .with_epsilon(1e-8);
-    if lr_clip > 0.0 {
-        cfg = cfg.with_grad_clipping(Some(GradientClippingConfig::Norm(lr_clip)));
+fn q_optimizer(cfg: &DqnConfig) -> ModuleOptimizer {
+    cfg.optimizer.build(cfg.grad_clip, cfg.grad_clip_mode)
+}
+
+fn classifier_optimizer(cfg: &DqnConfig) -> ModuleOptimizer {
+    let wd = cfg
+        .frontier
+        .as_ref()
+        .map_or(0.0, |f| f.classifier_weight_decay);
+    OptimizerConfig {
+        weight_decay: wd,
+        ..cfg.optimizer.clone()
     }
-    if let Some(wd) = weight_decay {
-        cfg = cfg.with_weight_decay(Some(WeightDecayConfig::new(wd)));
+    .build(cfg.grad_clip, cfg.grad_clip_mode)
+}
+
+/// Clips by global norm when the config asks for it (per-tensor clipping is the optimiser's).
+fn clip<M: Module>(cfg: &DqnConfig, module: &M, grads: &mut GradientsParams) {
+    if cfg.grad_clip_mode == ClipMode::Global && cfg.grad_clip > 0.0 {
+        clip_global_norm(module, grads, cfg.grad_clip);
     }
-    cfg.init()
 }
 
 impl DqnAgent {
@@ -138,12 +145,16 @@ impl DqnAgent {
             &train_device,
         );
         let target = q.valid();
-        let classifier = cfg.frontier.as_ref().map(|f| {
-            (
-                QNetwork::new(frames, view, cfg.hidden, actions, false, &train_device),
-                rmsprop(cfg.grad_clip, Some(f.classifier_weight_decay)),
-            )
-        });
+        let classifier = cfg
+            .frontier
+            .as_ref()
+            .filter(|f| f.variant == FrontierVariant::Classifier)
+            .map(|_| {
+                (
+                    QNetwork::new(frames, view, cfg.hidden, actions, false, &train_device),
+                    classifier_optimizer(cfg),
+                )
+            });
         let frame_len = view * view * 3;
         let replay = ReplayConfig {
             capacity: cfg.buffer_size,
@@ -168,7 +179,7 @@ impl DqnAgent {
             train_device,
             q,
             target,
-            q_optim: rmsprop(cfg.grad_clip, None),
+            q_optim: q_optimizer(cfg),
             classifier,
             buffer,
             batch: Batch::new(),
@@ -248,12 +259,12 @@ impl DqnAgent {
         if let Some((c, _)) = self.classifier.as_mut() {
             *c = restore(c.clone(), "classifier.bpk")?;
         }
-        let q_optim = std::mem::replace(&mut self.q_optim, rmsprop(0.0, None));
+        let q_optim = std::mem::replace(&mut self.q_optim, q_optimizer(&self.cfg));
         self.q_optim = q_optim
             .load(dir.join("q_optim.bin"))
             .map_err(|e| format!("cannot load the optimiser: {e:?}"))?;
         if let Some((_, o)) = self.classifier.as_mut() {
-            let old = std::mem::replace(o, rmsprop(0.0, None));
+            let old = std::mem::replace(o, classifier_optimizer(&self.cfg));
             *o = old
                 .load(dir.join("classifier_optim.bin"))
                 .map_err(|e| format!("cannot load the classifier optimiser: {e:?}"))?;
@@ -359,9 +370,7 @@ impl DqnAgent {
         };
         let mut loss = td * self.cfg.td_weight;
 
-        if let (Some(f), Some((classifier, c_optim))) =
-            (&self.cfg.frontier, self.classifier.as_mut())
-        {
+        if let Some(f) = &self.cfg.frontier {
             // DQN-F: only here is the feedback read.
             let rejected: Vec<f32> = self
                 .batch
@@ -371,47 +380,60 @@ impl DqnAgent {
                 .collect();
             let rejected =
                 Tensor::<1>::from_data(TensorData::new(rejected, [b]), &self.train_device);
-            let logits_all = classifier.forward(obs);
-            let p_valid = sigmoid(logits_all.clone().detach());
-            let valid = p_valid.greater_elem(f.threshold);
-            let fr = frontier(
-                q_all,
-                q_taken,
-                valid,
-                rejected.clone(),
-                f.margin,
-                f.raise_valid,
-            )
-            .mean();
-            stats.frontier = scalar(&fr);
-            loss = loss + fr * f.weight;
+            match self.classifier.as_mut() {
+                None => {
+                    let fr = frontier_batch(q_taken, rejected, f.margin).mean();
+                    stats.frontier = scalar(&fr);
+                    loss = loss + fr * f.weight;
+                }
+                Some((classifier, c_optim)) => {
+                    let logits_all = classifier.forward(obs);
+                    let p_valid = sigmoid(logits_all.clone().detach());
+                    let valid = p_valid.greater_elem(f.threshold);
+                    let fr = frontier(
+                        q_all,
+                        q_taken,
+                        valid,
+                        rejected.clone(),
+                        f.margin,
+                        f.raise_valid,
+                    )
+                    .mean();
+                    stats.frontier = scalar(&fr);
+                    loss = loss + fr * f.weight;
 
-            // The classifier learns validity from the taken action only (masked gradient).
-            let logits = logits_all.gather(1, actions).reshape([b]);
-            let labels = rejected.clone().neg() + 1.0;
-            // Class-balanced: valid and rejected transitions each weigh half of the loss, as
-            // the authors' classifier batches held 50 % feedback transitions.
-            let n_rejected = self.batch.rejected.iter().filter(|&&r| r).count() as f32;
-            let n_valid = b as f32 - n_rejected;
-            let w_rejected = if n_rejected > 0.0 {
-                0.5 * b as f32 / n_rejected
-            } else {
-                0.0
-            };
-            let w_valid = if n_valid > 0.0 {
-                0.5 * b as f32 / n_valid
-            } else {
-                0.0
-            };
-            let class_w = rejected * (w_rejected - w_valid) + w_valid;
-            let bce = (bce_with_logits(logits, labels) * class_w).mean();
-            stats.classifier = scalar(&bce);
-            let grads = GradientsParams::from_grads(bce.backward(), classifier);
-            *classifier = c_optim.step(f.classifier_lr, classifier.clone(), grads);
+                    // The classifier learns validity from the taken action only (masked
+                    // gradient).
+                    let logits = logits_all.gather(1, actions).reshape([b]);
+                    let labels = rejected.clone().neg() + 1.0;
+                    // Class-balanced: valid and rejected transitions each weigh half of the
+                    // loss, as the authors' classifier batches held 50 % feedback transitions.
+                    let n_rejected = self.batch.rejected.iter().filter(|&&r| r).count() as f32;
+                    let n_valid = b as f32 - n_rejected;
+                    let w_rejected = if n_rejected > 0.0 {
+                        0.5 * b as f32 / n_rejected
+                    } else {
+                        0.0
+                    };
+                    let w_valid = if n_valid > 0.0 {
+                        0.5 * b as f32 / n_valid
+                    } else {
+                        0.0
+                    };
+                    let class_w = rejected * (w_rejected - w_valid) + w_valid;
+                    let bce = (bce_with_logits(logits, labels) * class_w).mean();
+                    stats.classifier = scalar(&bce);
+                    let mut grads = GradientsParams::from_grads(bce.backward(), classifier);
+                    clip(&self.cfg, classifier, &mut grads);
+                    *classifier = c_optim.step(f.classifier_lr, classifier.clone(), grads);
+                }
+            }
         }
 
-        let grads = GradientsParams::from_grads(loss.backward(), &self.q);
-        self.q = self.q_optim.step(self.cfg.lr, self.q.clone(), grads);
+        let mut grads = GradientsParams::from_grads(loss.backward(), &self.q);
+        clip(&self.cfg, &self.q, &mut grads);
+        let lr = self.cfg.lr_at(self.grad_steps);
+        self.q = self.q_optim.step(lr, self.q.clone(), grads);
         self.grad_steps += 1;
         if self.grad_steps % self.cfg.target_update == 0 {
             self.target = self.q.valid();

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::optim::{ClipMode, LrSchedule, OptimizerConfig};
+
 /// The environment of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -48,6 +50,23 @@ pub struct FrontierConfig {
     /// Let the frontier loss also raise the smallest valid Q-value (Algorithm 1 differentiated
     /// through both terms); off by default, see [`crate::losses::frontier`].
     pub raise_valid: bool,
+    /// Which frontier: per state with the validity classifier (thesis Algorithm 1), or the
+    /// authors' batch variant without a classifier.
+    pub variant: FrontierVariant,
+}
+
+/// Where the frontier loss finds the valid actions it compares a rejected one with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrontierVariant {
+    /// Per state: the actions the validity classifier confidently calls valid (thesis
+    /// Algorithm 1, eq. 2.1; the authors' `feedback_frontier_margin_learnt_feedback`).
+    #[default]
+    Classifier,
+    /// Per batch: the taken actions of the transitions without feedback against those with
+    /// feedback (the authors' `feedback_frontier_margin`); no classifier is trained. See
+    /// [`crate::losses::frontier_batch`].
+    Batch,
 }
 
 impl Default for FrontierConfig {
@@ -59,6 +78,7 @@ impl Default for FrontierConfig {
             classifier_lr: 1e-4,
             classifier_weight_decay: 1e-5,
             raise_valid: false,
+            variant: FrontierVariant::Classifier,
         }
     }
 }
@@ -79,8 +99,14 @@ pub struct DqnConfig {
     pub batch_size: usize,
     /// Discount.
     pub gamma: f32,
-    /// Learning rate of the Q-network (RMSprop).
+    /// Base learning rate of the Q-network.
     pub lr: f64,
+    /// The Q-network's optimiser (RMSprop as in the thesis, or Adam); the classifier's uses the
+    /// same family with its own rate and weight decay.
+    pub optimizer: OptimizerConfig,
+    /// How the Q-network's rate moves over the run's gradient steps (the classifier's rate is
+    /// constant).
+    pub lr_schedule: LrSchedule,
     /// Epsilon at the start of training.
     pub eps_start: f64,
     /// Epsilon after `eps_decay_frames`.
@@ -108,8 +134,10 @@ pub struct DqnConfig {
     pub huber_delta: f32,
     /// eta_DQN, the weight of the TD loss.
     pub td_weight: f32,
-    /// Per-tensor gradient norm clip (0 = none).
+    /// Gradient norm clip (0 = none).
     pub grad_clip: f32,
+    /// Whether `grad_clip` bounds each parameter tensor's gradient or all of them together.
+    pub grad_clip_mode: ClipMode,
     /// DQN-F: the classifier and frontier loss; `None` is plain DQN, which never reads the
     /// feedback.
     pub frontier: Option<FrontierConfig>,
@@ -131,6 +159,8 @@ impl Default for DqnConfig {
             batch_size: 256,
             gamma: 0.99,
             lr: 5e-4,
+            optimizer: OptimizerConfig::default(),
+            lr_schedule: LrSchedule::default(),
             eps_start: 1.0,
             eps_end: 0.04,
             eps_decay_frames: 30_000,
@@ -145,6 +175,7 @@ impl Default for DqnConfig {
             huber_delta: 1.0,
             td_weight: 1.0,
             grad_clip: 10.0,
+            grad_clip_mode: ClipMode::PerTensor,
             frontier: None,
             log_every: 1_000,
             eval_episodes: 100,
@@ -181,6 +212,9 @@ impl DqnConfig {
         )?;
         check((0.0..=1.0).contains(&self.gamma), "gamma must be in [0, 1]")?;
         check(self.lr > 0.0, "lr must be > 0")?;
+        self.optimizer.validate("optimizer")?;
+        self.lr_schedule.validate()?;
+        check(self.grad_clip >= 0.0, "grad_clip must be >= 0")?;
         check(
             (0.0..=1.0).contains(&self.eps_start) && (0.0..=1.0).contains(&self.eps_end),
             "eps_start and eps_end must be in [0, 1]",
@@ -202,6 +236,17 @@ impl DqnConfig {
             check(f.classifier_lr > 0.0, "frontier.classifier_lr must be > 0")?;
         }
         Ok(())
+    }
+
+    /// Gradient steps the run will take (the horizon of the learning-rate schedule).
+    pub fn total_grad_steps(&self) -> u64 {
+        (self.total_frames.saturating_sub(self.learning_starts) / self.train_every).max(1)
+    }
+
+    /// The Q-network's learning rate at gradient step `step`.
+    pub fn lr_at(&self, step: u64) -> f64 {
+        self.lr_schedule
+            .lr(self.lr, step as f64 / self.total_grad_steps() as f64)
     }
 
     /// Epsilon after `frame` frames: linear from `eps_start` to `eps_end`.

@@ -7,7 +7,7 @@ mod network;
 mod train;
 
 pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats, Memory};
-pub use config::{DqnConfig, EnvConfig, FrontierConfig};
+pub use config::{DqnConfig, EnvConfig, FrontierConfig, FrontierVariant};
 pub use network::QNetwork;
 pub use train::{
     make_env, train, train_agent_on, train_on, train_with, CurvePoint, QSnapshot, RunOptions,
