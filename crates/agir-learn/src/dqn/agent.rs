@@ -10,9 +10,9 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::config::{DqnConfig, FrontierVariant};
-use super::network::QNetwork;
+use super::network::{ObsLayout, QNetwork};
 use crate::losses::{bce_with_logits, frontier, frontier_batch, huber};
-use crate::nn::{cpu, grid_batch, to_vec};
+use crate::nn::{cpu, to_vec};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
 use crate::replay::{
     Batch, NStep, PrioritizedReplay, Replay, ReplayBuffer, ReplayConfig, ReplayError,
@@ -86,8 +86,7 @@ impl Memory {
 pub struct DqnAgent {
     cfg: DqnConfig,
     actions: usize,
-    frames: usize,
-    view: usize,
+    layout: ObsLayout,
     frame_len: usize,
     train_device: Device,
     act_device: Device,
@@ -134,32 +133,39 @@ impl DqnAgent {
         frames: usize,
         view: usize,
     ) -> Result<DqnAgent, ReplayError> {
+        DqnAgent::with_layout(cfg, actions, ObsLayout::Grid { frames, view })
+    }
+
+    /// An agent for `actions` discrete actions and observations laid out as `layout`.
+    pub fn with_layout(
+        cfg: &DqnConfig,
+        actions: usize,
+        layout: ObsLayout,
+    ) -> Result<DqnAgent, ReplayError> {
         let train_device = cpu(true);
         train_device.seed(cfg.seed);
-        let q = QNetwork::new(
-            frames,
-            view,
-            cfg.hidden,
-            actions,
-            cfg.dueling,
-            &train_device,
-        );
+        let net = |dueling| {
+            QNetwork::new(
+                layout,
+                cfg.text_net,
+                cfg.hidden,
+                actions,
+                dueling,
+                &train_device,
+            )
+        };
+        let q = net(cfg.dueling);
         let target = q.valid();
         let classifier = cfg
             .frontier
             .as_ref()
             .filter(|f| f.variant == FrontierVariant::Classifier)
-            .map(|_| {
-                (
-                    QNetwork::new(frames, view, cfg.hidden, actions, false, &train_device),
-                    classifier_optimizer(cfg),
-                )
-            });
-        let frame_len = view * view * 3;
+            .map(|_| (net(false), classifier_optimizer(cfg)));
+        let frame_len = layout.frame_len();
         let replay = ReplayConfig {
             capacity: cfg.buffer_size,
             frame_len,
-            frame_stack: frames,
+            frame_stack: layout.frames(),
             n_step: NStep {
                 n: cfg.n_step,
                 gamma: cfg.gamma,
@@ -172,8 +178,7 @@ impl DqnAgent {
         Ok(DqnAgent {
             cfg: cfg.clone(),
             actions,
-            frames,
-            view,
+            layout,
             frame_len,
             act_device: cpu(false),
             train_device,
@@ -290,15 +295,22 @@ impl DqnAgent {
 
     /// Q-values of one stacked observation.
     pub fn q_values(&mut self, obs: &[u8]) -> Vec<f32> {
-        let x = grid_batch(obs, 1, self.frames, self.view, &self.act_device);
-        to_vec(self.q.valid().forward(x))
+        to_vec(
+            self.q
+                .valid()
+                .forward_bytes(obs, 1, self.layout, &self.act_device),
+        )
     }
 
     /// The classifier's validity probabilities for one observation (DQN-F only).
     pub fn validity(&mut self, obs: &[u8]) -> Option<Vec<f32>> {
         let (c, _) = self.classifier.as_ref()?;
-        let x = grid_batch(obs, 1, self.frames, self.view, &self.act_device);
-        Some(to_vec(sigmoid(c.valid().forward(x))))
+        Some(to_vec(sigmoid(c.valid().forward_bytes(
+            obs,
+            1,
+            self.layout,
+            &self.act_device,
+        ))))
     }
 
     /// Epsilon-greedy action for `obs` with exploration `eps`.
@@ -311,7 +323,7 @@ impl DqnAgent {
 
     /// The newest frame of a stacked observation.
     pub fn newest_frame<'a>(&self, obs: &'a [u8]) -> &'a [u8] {
-        &obs[(self.frames - 1) * self.frame_len..]
+        &obs[(self.layout.frames() - 1) * self.frame_len..]
     }
 
     /// One learner step on a sampled batch; `None` until the buffer holds a batch.
@@ -324,9 +336,8 @@ impl DqnAgent {
             .replay()
             .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)
             .ok()?;
-        let (k, v) = (self.frames, self.view);
-        let obs = grid_batch(&self.batch.obs, b, k, v, &self.train_device);
-        let next_act = grid_batch(&self.batch.next_obs, b, k, v, &self.act_device);
+        let layout = self.layout;
+        let (obs, next_obs) = (&self.batch.obs, &self.batch.next_obs);
         let actions = Tensor::<2, Int>::from_data(
             TensorData::new(
                 self.batch.actions.iter().map(|&a| a as i64).collect(),
@@ -335,9 +346,15 @@ impl DqnAgent {
             &self.train_device,
         );
         // Targets, without gradient: r + discount * Q_target(s', argmax_a Q(s', a)).
-        let next_target = self.target.forward(next_act.clone());
+        let next_target = self
+            .target
+            .forward_bytes(next_obs, b, layout, &self.act_device);
         let next_value = if self.cfg.double {
-            let best = self.q.valid().forward(next_act).argmax(1);
+            let best = self
+                .q
+                .valid()
+                .forward_bytes(next_obs, b, layout, &self.act_device)
+                .argmax(1);
             next_target.gather(1, best)
         } else {
             next_target.max_dim(1)
@@ -352,7 +369,7 @@ impl DqnAgent {
             &self.train_device,
         );
 
-        let q_all = self.q.forward(obs.clone());
+        let q_all = self.q.forward_bytes(obs, b, layout, &self.train_device);
         let q_taken = q_all.clone().gather(1, actions.clone()).reshape([b]);
         let delta = q_taken.clone() - targets;
         if matches!(self.buffer, Memory::Prioritized(_)) {
@@ -387,7 +404,7 @@ impl DqnAgent {
                     loss = loss + fr * f.weight;
                 }
                 Some((classifier, c_optim)) => {
-                    let logits_all = classifier.forward(obs);
+                    let logits_all = classifier.forward_bytes(obs, b, layout, &self.train_device);
                     let p_valid = sigmoid(logits_all.clone().detach());
                     let valid = p_valid.greater_elem(f.threshold);
                     let fr = frontier(

@@ -6,9 +6,10 @@ use crate::optim::{ClipMode, LrSchedule, OptimizerConfig};
 
 /// The environment of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct EnvConfig {
-    /// Which environment: `forbidden-rooms` (the DQN-F maze, thesis 2.5.1).
+    /// Which environment: `forbidden-rooms` (the DQN-F maze, thesis 2.5.1) or `text` (a
+    /// TextWorld game, thesis 2.5.2; built by the caller, see `agir_text`).
     pub name: String,
     /// Side of the room, walls included.
     pub size: usize,
@@ -18,6 +19,52 @@ pub struct EnvConfig {
     pub frames: usize,
     /// Steps per episode, rejected ones included.
     pub max_steps: u32,
+    /// Text games: the settings of the game and its action space.
+    pub text: TextGameConfig,
+}
+
+/// Which text game a `text` run plays, and how it is presented to the agent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TextGameConfig {
+    /// A TextWorld game JSON to play; empty: a game generated from the values below.
+    pub game: String,
+    /// Generated game: rooms.
+    pub world_size: usize,
+    /// Generated game: objects (containers, supporters, keys, food, portable objects).
+    pub nb_objects: usize,
+    /// Generated game: quest length.
+    pub quest_length: usize,
+    /// Generated game: the generator's seed.
+    pub game_seed: u64,
+    /// Generated game: only quests whose walkthrough uses verb-object commands (playable
+    /// with the `verb-object` action space).
+    pub one_object_quest: bool,
+    /// `verb-object` (every verb x object and the four directions: 46 actions in the thesis'
+    /// games) or `templates` (every command template instantiated, two-object commands too).
+    pub actions: String,
+    /// The reward: `intermediate` (TextWorld's intermediate reward, +1 closer to the goal, -1
+    /// farther; the authors' setting) or `score` (the score delta: 1 on winning).
+    pub reward: String,
+    /// Tokens kept of each text (feedback, description, inventory); longer texts keep their
+    /// first tokens.
+    pub tokens: usize,
+}
+
+impl Default for TextGameConfig {
+    fn default() -> Self {
+        TextGameConfig {
+            game: String::new(),
+            world_size: 3,
+            nb_objects: 7,
+            quest_length: 4,
+            game_seed: 1,
+            one_object_quest: true,
+            actions: "verb-object".into(),
+            reward: "intermediate".into(),
+            tokens: 64,
+        }
+    }
 }
 
 impl Default for EnvConfig {
@@ -28,6 +75,7 @@ impl Default for EnvConfig {
             zones: 5,
             frames: 3,
             max_steps: 200,
+            text: TextGameConfig::default(),
         }
     }
 }
@@ -121,6 +169,8 @@ pub struct DqnConfig {
     pub target_update: u64,
     /// Hidden width of the MLP on top of the encoder.
     pub hidden: usize,
+    /// The text encoders' sizes (text games only).
+    pub text_net: super::network::TextNetConfig,
     /// Dueling head.
     pub dueling: bool,
     /// Prioritised replay (alpha, beta annealed over `beta_steps` gradient steps); `None` is
@@ -168,6 +218,7 @@ impl Default for DqnConfig {
             train_every: 1,
             target_update: 40,
             hidden: 256,
+            text_net: super::network::TextNetConfig::default(),
             dueling: false,
             prioritized: None,
             n_step: 1,
@@ -201,9 +252,25 @@ impl DqnConfig {
     pub fn validate(&self) -> Result<(), String> {
         let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
         check(
-            self.env.name == "forbidden-rooms",
-            "env.name must be \"forbidden-rooms\"",
+            self.env.name == "forbidden-rooms" || self.env.name == "text",
+            "env.name must be \"forbidden-rooms\" or \"text\"",
         )?;
+        if self.env.name == "text" {
+            let t = &self.env.text;
+            check(
+                t.actions == "verb-object" || t.actions == "templates",
+                "env.text.actions must be \"verb-object\" or \"templates\"",
+            )?;
+            check(
+                t.reward == "intermediate" || t.reward == "score",
+                "env.text.reward must be \"intermediate\" or \"score\"",
+            )?;
+            check(t.tokens > 0, "env.text.tokens must be > 0")?;
+            check(
+                self.text_net.embed > 0 && self.text_net.hidden > 0,
+                "text_net.embed and text_net.hidden must be > 0",
+            )?;
+        }
         check(self.total_frames > 0, "total_frames must be > 0")?;
         check(self.batch_size > 0, "batch_size must be > 0")?;
         check(

@@ -1,45 +1,253 @@
-//! The Q-network of the thesis' DQN on MiniGrid (and, with the same architecture, DQN-F's
-//! validity classifier): the MiniGrid encoder, a hidden layer, a Q (or logit) per action.
+//! The Q-networks of the thesis' DQN (and, with the same architecture, DQN-F's validity
+//! classifier): an encoder of the observation, a hidden layer, a Q (or logit) per action.
+//!
+//! - On MiniGrid (thesis 2.5.1): the MiniGrid convolutional encoder over stacked frames.
+//! - On text games (thesis 2.5.2): each of the three texts (feedback, room description,
+//!   inventory) encoded by its own embedding + LSTM, the encodings concatenated.
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::relu;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use serde::{Deserialize, Serialize};
 
-use crate::nn::{GridEncoder, GridEncoderConfig, QHead};
+use crate::nn::{
+    grid_batch, GridEncoder, GridEncoderConfig, QHead, SequenceEncoder, SequenceEncoderConfig,
+};
+
+/// What the network reads, and how an observation is laid out in the replay's bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ObsLayout {
+    /// `frames` stacked `view x view x 3` MiniGrid encodings (u8).
+    Grid {
+        /// Stacked frames.
+        frames: usize,
+        /// Side of the view.
+        view: usize,
+    },
+    /// `fields` texts of `tokens` token ids each (u16, little-endian, 0 = padding), ids below
+    /// `vocab`.
+    Text {
+        /// Texts per observation (3: feedback, description, inventory).
+        fields: usize,
+        /// Tokens per text.
+        tokens: usize,
+        /// Vocabulary size.
+        vocab: usize,
+    },
+}
+
+impl ObsLayout {
+    /// Frames the replay stacks into one observation (text observations are not stacked).
+    pub fn frames(&self) -> usize {
+        match *self {
+            ObsLayout::Grid { frames, .. } => frames,
+            ObsLayout::Text { .. } => 1,
+        }
+    }
+
+    /// Bytes of one stored frame.
+    pub fn frame_len(&self) -> usize {
+        match *self {
+            ObsLayout::Grid { view, .. } => view * view * 3,
+            ObsLayout::Text { fields, tokens, .. } => fields * tokens * 2,
+        }
+    }
+}
+
+/// Sizes of the text encoders.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TextNetConfig {
+    /// Word-embedding width (the authors' 128).
+    pub embed: usize,
+    /// LSTM hidden size of each text's encoder (the authors' 256).
+    pub hidden: usize,
+}
+
+impl Default for TextNetConfig {
+    fn default() -> Self {
+        TextNetConfig {
+            embed: 128,
+            hidden: 256,
+        }
+    }
+}
 
 /// Encoder, one hidden layer, one output per action.
 #[derive(Module, Debug)]
 pub struct QNetwork {
-    encoder: GridEncoder,
+    encoder: Option<GridEncoder>,
+    texts: Vec<SequenceEncoder>,
     hidden: Linear,
     head: QHead,
 }
 
 impl QNetwork {
-    /// A network for `frames` stacked `view x view` MiniGrid observations and `actions` actions.
+    /// A network reading `layout` with a hidden layer of `hidden` units and `actions` outputs.
     pub fn new(
-        frames: usize,
-        view: usize,
+        layout: ObsLayout,
+        text: TextNetConfig,
         hidden: usize,
         actions: usize,
         dueling: bool,
         device: &Device,
     ) -> QNetwork {
-        let enc = GridEncoderConfig {
-            channels: 3 * frames,
-            view,
+        let (encoder, texts, features) = match layout {
+            ObsLayout::Grid { frames, view } => {
+                let enc = GridEncoderConfig {
+                    channels: 3 * frames,
+                    view,
+                };
+                (Some(enc.init(device)), Vec::new(), enc.output_dim())
+            }
+            ObsLayout::Text { fields, vocab, .. } => {
+                let enc = SequenceEncoderConfig {
+                    vocab,
+                    embed: text.embed,
+                    hidden: text.hidden,
+                    padding: Some(0),
+                };
+                let texts = (0..fields).map(|_| enc.init(device)).collect();
+                (None, texts, fields * text.hidden)
+            }
         };
         QNetwork {
-            encoder: enc.init(device),
-            hidden: LinearConfig::new(enc.output_dim(), hidden).init(device),
+            encoder,
+            texts,
+            hidden: LinearConfig::new(features, hidden).init(device),
             head: QHead::new(hidden, actions, dueling, device),
         }
     }
 
-    /// `[B, 3k, V, V]` to `[B, actions]`.
+    /// `[B, 3k, V, V]` grid observations to `[B, actions]`.
+    ///
+    /// # Panics
+    /// On a network built for text observations (use [`QNetwork::forward_bytes`], which
+    /// dispatches on the layout).
     pub fn forward(&self, obs: Tensor<4>) -> Tensor<2> {
-        let x = self.encoder.forward(obs);
+        match &self.encoder {
+            Some(enc) => self
+                .head
+                .forward(relu(self.hidden.forward(enc.forward(obs)))),
+            None => panic!("QNetwork::forward takes grid observations; this network reads text"),
+        }
+    }
+
+    /// `fields` tensors of token ids `[B, T]` to `[B, actions]`.
+    pub fn forward_text(&self, fields: Vec<Tensor<2, Int>>) -> Tensor<2> {
+        let codes: Vec<Tensor<2>> = self
+            .texts
+            .iter()
+            .zip(fields)
+            .map(|(enc, tokens)| enc.forward(tokens))
+            .collect();
+        let x = Tensor::cat(codes, 1);
         self.head.forward(relu(self.hidden.forward(x)))
+    }
+
+    /// A batch of `batch` observations stored as `layout` bytes to `[B, actions]`.
+    pub fn forward_bytes(
+        &self,
+        obs: &[u8],
+        batch: usize,
+        layout: ObsLayout,
+        device: &Device,
+    ) -> Tensor<2> {
+        match layout {
+            ObsLayout::Grid { frames, view } => {
+                self.forward(grid_batch(obs, batch, frames, view, device))
+            }
+            ObsLayout::Text { fields, tokens, .. } => {
+                self.forward_text(token_batch(obs, batch, fields, tokens, device))
+            }
+        }
+    }
+}
+
+/// Splits a batch of text observations (`[B, fields, tokens]` u16 little-endian) into one
+/// `[B, tokens]` id tensor per field.
+pub fn token_batch(
+    obs: &[u8],
+    batch: usize,
+    fields: usize,
+    tokens: usize,
+    device: &Device,
+) -> Vec<Tensor<2, Int>> {
+    debug_assert_eq!(obs.len(), batch * fields * tokens * 2);
+    (0..fields)
+        .map(|f| {
+            let mut ids = Vec::with_capacity(batch * tokens);
+            for b in 0..batch {
+                let row = &obs[((b * fields + f) * tokens) * 2..][..tokens * 2];
+                ids.extend(
+                    row.chunks_exact(2)
+                        .map(|p| i64::from(u16::from_le_bytes([p[0], p[1]]))),
+                );
+            }
+            Tensor::from_data(TensorData::new(ids, [batch, tokens]), device)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::{cpu, to_vec};
+
+    fn text_obs(fields: &[&[u16]], tokens: usize) -> Vec<u8> {
+        let mut out = Vec::new();
+        for f in fields {
+            for t in 0..tokens {
+                out.extend(f.get(t).copied().unwrap_or(0).to_le_bytes());
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn text_network_reads_each_field_and_skips_padding() {
+        let dev = cpu(false);
+        dev.seed(1);
+        let layout = ObsLayout::Text {
+            fields: 3,
+            tokens: 6,
+            vocab: 20,
+        };
+        let text = TextNetConfig {
+            embed: 8,
+            hidden: 16,
+        };
+        let net = QNetwork::new(layout, text, 32, 5, false, &dev);
+        let a = text_obs(&[&[3, 4, 5], &[6, 7], &[8]], 6);
+        let q = to_vec(net.forward_bytes(&a, 1, layout, &dev));
+        assert_eq!(q.len(), 5);
+        // Padding anywhere leaves the encoding unchanged.
+        let padded = text_obs(&[&[3, 0, 4, 5], &[0, 6, 7], &[8, 0]], 6);
+        let qp = to_vec(net.forward_bytes(&padded, 1, layout, &dev));
+        for (x, y) in q.iter().zip(&qp) {
+            assert!((x - y).abs() < 1e-5, "{q:?} vs {qp:?}");
+        }
+        // Each field matters: another inventory gives other values.
+        let b = text_obs(&[&[3, 4, 5], &[6, 7], &[9]], 6);
+        assert_ne!(q, to_vec(net.forward_bytes(&b, 1, layout, &dev)));
+        // A batch of two gives each row its own values.
+        let both = [a.clone(), b].concat();
+        let q2 = to_vec(net.forward_bytes(&both, 2, layout, &dev));
+        for (x, y) in q.iter().zip(&q2[..5]) {
+            assert!((x - y).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn layouts_size_the_replay_frames() {
+        let g = ObsLayout::Grid { frames: 3, view: 7 };
+        assert_eq!((g.frames(), g.frame_len()), (3, 147));
+        let t = ObsLayout::Text {
+            fields: 3,
+            tokens: 64,
+            vocab: 500,
+        };
+        assert_eq!((t.frames(), t.frame_len()), (1, 384));
     }
 }

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::agent::{play_episode, DqnAgent, EpisodeStats, LearnStats};
 use super::config::DqnConfig;
+use super::network::ObsLayout;
 use crate::metrics::MetricsWriter;
 use crate::progress::{Progress, ProgressMode};
 
@@ -99,9 +100,16 @@ fn mean(it: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// The environment a config names.
+/// The grid environment a config names (text games are built by the caller, who owns the
+/// game files).
 pub fn make_env(cfg: &DqnConfig) -> Result<ForbiddenRooms, String> {
     let e = &cfg.env;
+    if e.name != "forbidden-rooms" {
+        return Err(format!(
+            "env.name = \"{}\" is not a grid environment; build it and call train_layout_on",
+            e.name
+        ));
+    }
     ForbiddenRooms::new(e.size, e.zones, e.frames, e.max_steps).map_err(|err| err.to_string())
 }
 
@@ -176,22 +184,43 @@ pub fn train_agent_on<E: Env<Obs = u8, Action = u32>>(
     probe_env: &mut E,
     opts: RunOptions<'_>,
 ) -> Result<(TrainOutcome, DqnAgent), String> {
-    let (run_dir, progress) = (opts.run_dir, opts.progress);
-    cfg.validate()?;
-    let space = env.observation_space();
-    let (frames, view) = match space.shape.as_slice() {
-        [k, v, w, 3] if v == w => (*k, *v),
+    let layout = match env.observation_space().shape.as_slice() {
+        [k, v, w, 3] if v == w => ObsLayout::Grid {
+            frames: *k,
+            view: *v,
+        },
         s => {
             return Err(format!(
-                "DQN needs [frames, V, V, 3] grid observations, got {s:?}"
+                "DQN needs [frames, V, V, 3] grid observations, got {s:?}; for other \
+                 observations call train_layout_on with their layout"
             ))
         }
     };
+    train_layout_on(cfg, env, probe_env, layout, opts)
+}
+
+/// [`train_agent_on`] for observations laid out as `layout` (e.g. token ids of text games).
+pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
+    cfg: &DqnConfig,
+    env: &mut E,
+    probe_env: &mut E,
+    layout: ObsLayout,
+    opts: RunOptions<'_>,
+) -> Result<(TrainOutcome, DqnAgent), String> {
+    let (run_dir, progress) = (opts.run_dir, opts.progress);
+    cfg.validate()?;
+    let space = env.observation_space();
+    if space.len() != layout.frames() * layout.frame_len() {
+        return Err(format!(
+            "observations of {} bytes do not match the layout {layout:?}",
+            space.len()
+        ));
+    }
     let actions = match env.action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
         s => return Err(format!("DQN needs a discrete action space, got {s}")),
     };
-    let mut agent = DqnAgent::new(cfg, actions, frames, view).map_err(|e| e.to_string())?;
+    let mut agent = DqnAgent::with_layout(cfg, actions, layout).map_err(|e| e.to_string())?;
     let checkpoint_dir = run_dir.map(|d| d.join("checkpoint"));
     let resumed: Option<LoopState> = match (&checkpoint_dir, opts.resume) {
         (Some(c), true) if c.join("loop.json").exists() => {
