@@ -4,11 +4,13 @@
 mod agent;
 mod config;
 mod network;
+mod token_bytes;
 mod train;
 
 pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats, Memory};
 pub use config::{DqnConfig, EnvConfig, FrontierConfig, FrontierVariant, TextGameConfig};
 pub use network::{token_batch, ObsLayout, QNetwork, TextNetConfig};
+pub use token_bytes::TokenBytes;
 pub use train::{
     make_env, train, train_agent_on, train_layout_on, train_on, train_with, CurvePoint, QSnapshot,
     RunOptions, TrainOutcome, COLUMNS,
