@@ -1,0 +1,58 @@
+//! # agir-text: a TextWorld-compatible text game engine
+//!
+//! Plays the games that Microsoft TextWorld 1.7.0's `tw-make` writes (its game JSON), with the
+//! same logic, admissible commands, text, score and winning policy as the real package, and
+//! fast enough to be the inner loop of reinforcement learning. It is written from the documented
+//! behaviour (`shared/reference/textworld-model.md`) and checked against traces recorded from
+//! TextWorld itself.
+//!
+//! - [`logic`]: types, predicates, facts packed into integers, and the TWL rules of `KB.logic`
+//!   (games with rules the engine does not implement are rejected);
+//! - [`game`]: loading a game JSON into an immutable [`Game`];
+//! - [`state`]: the fact set, rule matching and application;
+//! - [`admissible`]: TextWorld's admissible commands;
+//! - [`parser`]: Inform 7's reading of free-text commands;
+//! - [`text`]: descriptions, messages, Inform text substitutions;
+//! - [`policy`]: the quest's winning policy and intermediate reward;
+//! - [`play`]: [`Session`], one episode: reset, step, infos;
+//! - [`conformance`]: replay of traces recorded from TextWorld.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use agir_text::{Game, Session};
+//!
+//! let json = include_str!("../conformance/textworld/g1.game.json");
+//! let game = Arc::new(Game::from_json_str(json).unwrap());
+//! let mut play = Session::new(game.clone());
+//! let opening = play.reset();
+//! assert!(opening.contains("-= Cookhouse =-"));
+//! assert!(play.admissible_commands().contains(&"go south".to_string()));
+//! let go = game.parse("go south");           // parse once...
+//! let out = play.step_parsed(&go);           // ...step many times
+//! assert!(out.turn_taken && out.logic_action.is_some());
+//! for cmd in ["go east", "open locker", "take fly larva from locker"] {
+//!     play.step(cmd);
+//! }
+//! assert!(play.won() && play.score() == 1);
+//! ```
+//!
+//! This crate depends on nothing that learns.
+#![deny(missing_docs)]
+
+pub mod admissible;
+pub mod conformance;
+pub mod error;
+pub mod game;
+pub mod logic;
+pub mod parser;
+pub mod play;
+pub mod policy;
+pub mod state;
+pub mod text;
+
+pub use error::GameError;
+pub use game::{Entity, Game, Quest};
+pub use logic::{EntityId, Fact, Ty};
+pub use parser::{ParsedCommand, Verb};
+pub use play::{Outcome, Session};
+pub use state::ActionInst;

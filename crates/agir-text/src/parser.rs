@@ -1,0 +1,375 @@
+//! Free-text commands, parsed the way Inform 7's parser does (§5.2 of the model notes).
+//!
+//! Parsing has two stages. [`Game::parse`] reads the verb and turns the other words into
+//! dictionary ids; it needs no state, so a fixed action list is parsed once. [`resolve`] then
+//! matches the words against the things in scope: each word of a thing's name is one of its
+//! dictionary words, a noun is the thing that matches the most consecutive words, and words left
+//! over give Inform's "I only understood you as far as..." (or "I didn't understand that
+//! sentence." where the verb needs a preposition there).
+
+use crate::game::{dict_word, Game};
+use crate::logic::EntityId;
+
+/// A compass direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Dir {
+    /// North.
+    North,
+    /// South.
+    South,
+    /// East.
+    East,
+    /// West.
+    West,
+}
+
+impl Dir {
+    fn parse(w: &str) -> Option<Dir> {
+        Some(match w {
+            "north" | "n" => Dir::North,
+            "south" | "s" => Dir::South,
+            "east" | "e" => Dir::East,
+            "west" | "w" => Dir::West,
+            _ => return None,
+        })
+    }
+    /// Index in north, south, east, west order.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The action a command asks for (Inform's action, before its nouns are resolved).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Verb {
+    /// `go north`, `north`, `n`.
+    Go(Dir),
+    /// `look`, `l`.
+    Look,
+    /// `inventory`, `i`.
+    Inventory,
+    /// `examine X`, `x X`.
+    Examine,
+    /// `take X` / `take X from Y`.
+    Take,
+    /// `drop X`.
+    Drop,
+    /// `open X`.
+    Open,
+    /// `close X`.
+    Close,
+    /// `lock X with K`.
+    Lock,
+    /// `unlock X with K`.
+    Unlock,
+    /// `put X on S` (`put X in C` is [`Verb::Insert`]).
+    Put,
+    /// `insert X into C`.
+    Insert,
+    /// `eat X`.
+    Eat,
+    /// `wait`, `z`.
+    Wait,
+    /// An empty command.
+    Empty,
+    /// A first word that is not a verb.
+    Unknown,
+}
+
+/// One word of a command: its dictionary form and its id in the game's vocabulary.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Word {
+    /// Lower case, at most 9 characters (the Z-machine dictionary).
+    pub text: String,
+    /// Vocabulary id, or `u16::MAX` for a word no name has.
+    pub vocab: u16,
+}
+
+/// A command with its verb read and its words looked up; resolve it against a state with
+/// [`resolve`] (or step it with [`crate::Session::step_parsed`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParsedCommand {
+    /// The verb.
+    pub verb: Verb,
+    /// The verb as typed (used in "I only understood you as far as wanting to ...").
+    pub verb_word: String,
+    /// The words after the verb.
+    pub words: Vec<Word>,
+}
+
+/// A command whose nouns name things in scope.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Resolved {
+    /// The action.
+    pub verb: Verb,
+    /// First noun.
+    pub noun: Option<EntityId>,
+    /// Second noun.
+    pub second: Option<EntityId>,
+    /// `examine north` and the like.
+    pub direction: Option<Dir>,
+}
+
+/// A parser error: Inform answers it without taking a turn.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ParseError {
+    /// `You can't see any such thing.`
+    CantSee,
+    /// `That's not a verb I recognise.`
+    NotAVerb,
+    /// `I beg your pardon?`
+    Pardon,
+    /// `I only understood you as far as wanting to ...` (the text after "wanting to ").
+    OnlyUnderstood(String),
+    /// `I didn't understand that sentence.`
+    NotUnderstood,
+    /// `Which do you mean, the X or the Y?`
+    WhichOne(Vec<EntityId>),
+    /// `What do you want to <verb>?` and the like (a noun is missing).
+    Missing(String),
+}
+
+impl ParseError {
+    /// The message Inform prints.
+    pub fn message(&self, game: &Game) -> String {
+        match self {
+            ParseError::CantSee => "You can't see any such thing.".into(),
+            ParseError::NotAVerb => "That's not a verb I recognise.".into(),
+            ParseError::Pardon => "I beg your pardon?".into(),
+            ParseError::OnlyUnderstood(s) => format!("I only understood you as far as wanting to {s}."),
+            ParseError::NotUnderstood => "I didn't understand that sentence.".into(),
+            ParseError::WhichOne(es) => {
+                let mut s = String::from("Which do you mean, ");
+                for (i, e) in es.iter().enumerate() {
+                    if i > 0 {
+                        s.push_str(if i + 1 == es.len() { " or " } else { ", " });
+                    }
+                    s.push_str("the ");
+                    s.push_str(game.name(*e));
+                }
+                s.push('?');
+                s
+            }
+            ParseError::Missing(s) => s.clone(),
+        }
+    }
+}
+
+impl Game {
+    /// Reads a command's verb and looks its words up (no state needed).
+    pub fn parse(&self, command: &str) -> ParsedCommand {
+        let lower = command.trim().to_lowercase();
+        let mut words = lower.split_whitespace();
+        let Some(first) = words.next() else {
+            return ParsedCommand {
+                verb: Verb::Empty,
+                verb_word: String::new(),
+                words: Vec::new(),
+            };
+        };
+        let mut rest: Vec<&str> = words.collect();
+        let mut verb_word = first.to_string();
+        let verb = match first {
+            "go" | "walk" | "run" => match rest.first().and_then(|w| Dir::parse(w)) {
+                Some(d) if rest.len() == 1 => {
+                    rest.clear();
+                    Verb::Go(d)
+                }
+                _ => Verb::Unknown,
+            },
+            w if Dir::parse(w).is_some() && rest.is_empty() => Verb::Go(Dir::parse(w).unwrap_or(Dir::North)),
+            "look" | "l" => {
+                if rest.first() == Some(&"at") {
+                    rest.remove(0);
+                    verb_word = "examine".into();
+                    Verb::Examine
+                } else {
+                    Verb::Look
+                }
+            }
+            "inventory" | "i" | "inv" => Verb::Inventory,
+            "examine" | "x" | "check" | "describe" | "watch" => Verb::Examine,
+            "take" | "get" | "carry" | "hold" => Verb::Take,
+            "pick" if rest.first() == Some(&"up") => {
+                rest.remove(0);
+                verb_word = "pick up".into();
+                Verb::Take
+            }
+            "drop" | "discard" => Verb::Drop,
+            "open" => Verb::Open,
+            "close" | "shut" => Verb::Close,
+            "lock" => Verb::Lock,
+            "unlock" => Verb::Unlock,
+            "put" => Verb::Put,
+            "insert" => Verb::Insert,
+            "eat" => Verb::Eat,
+            "wait" | "z" => Verb::Wait,
+            _ => Verb::Unknown,
+        };
+        let words = rest
+            .iter()
+            .map(|w| {
+                let text = dict_word(w);
+                let vocab = self
+                    .vocab
+                    .iter()
+                    .position(|v| *v == text)
+                    .map(|i| i as u16)
+                    .unwrap_or(u16::MAX);
+                Word { text, vocab }
+            })
+            .collect();
+        ParsedCommand {
+            verb,
+            verb_word,
+            words,
+        }
+    }
+}
+
+/// How a verb's grammar lines look: does it have a one-noun line, and which prepositions
+/// introduce a second noun (with the action each gives).
+fn grammar(verb: Verb) -> (bool, &'static [(&'static str, Verb)]) {
+    match verb {
+        Verb::Take => (true, &[("from", Verb::Take), ("off", Verb::Take)]),
+        Verb::Examine | Verb::Drop | Verb::Open | Verb::Close | Verb::Eat => (true, &[]),
+        Verb::Lock => (false, &[("with", Verb::Lock)]),
+        Verb::Unlock => (false, &[("with", Verb::Unlock)]),
+        Verb::Put => (
+            false,
+            &[
+                ("on", Verb::Put),
+                ("onto", Verb::Put),
+                ("in", Verb::Insert),
+                ("into", Verb::Insert),
+                ("inside", Verb::Insert),
+            ],
+        ),
+        Verb::Insert => (false, &[("into", Verb::Insert), ("in", Verb::Insert)]),
+        _ => (false, &[]),
+    }
+}
+
+/// The best match for a noun starting at `words[0]` among `scope`: (thing, words used).
+fn match_noun(
+    game: &Game,
+    words: &[Word],
+    scope: &[EntityId],
+) -> Result<(EntityId, usize), ParseError> {
+    let mut best = 0usize;
+    let mut which: Vec<EntityId> = Vec::new();
+    for &e in scope {
+        let vocab = &game.entities[e as usize].words;
+        let n = words
+            .iter()
+            .take_while(|w| w.vocab != u16::MAX && vocab.contains(&w.vocab))
+            .count();
+        if n > best {
+            best = n;
+            which.clear();
+            which.push(e);
+        } else if n == best && n > 0 {
+            which.push(e);
+        }
+    }
+    match which.len() {
+        0 => Err(ParseError::CantSee),
+        1 => Ok((which[0], best)),
+        _ => Err(ParseError::WhichOne(which)),
+    }
+}
+
+/// Resolves a parsed command against the things in scope (what the player can see).
+pub fn resolve(
+    game: &Game,
+    cmd: &ParsedCommand,
+    scope: &[EntityId],
+) -> Result<Resolved, ParseError> {
+    let plain = |verb| Resolved {
+        verb,
+        noun: None,
+        second: None,
+        direction: None,
+    };
+    match cmd.verb {
+        Verb::Empty => return Err(ParseError::Pardon),
+        Verb::Unknown => return Err(ParseError::NotAVerb),
+        Verb::Go(_) | Verb::Look | Verb::Inventory | Verb::Wait => {
+            return if cmd.words.is_empty() {
+                Ok(plain(cmd.verb))
+            } else {
+                Err(ParseError::OnlyUnderstood(match cmd.verb {
+                    Verb::Look => "look".into(),
+                    Verb::Inventory => "take inventory".into(),
+                    Verb::Wait => "wait".into(),
+                    _ => cmd.verb_word.clone(),
+                }))
+            };
+        }
+        _ => {}
+    }
+    let words = &cmd.words;
+    if words.is_empty() {
+        return Err(ParseError::Missing(format!(
+            "What do you want to {}?",
+            cmd.verb_word
+        )));
+    }
+    if cmd.verb == Verb::Examine && words.len() == 1 {
+        if let Some(d) = Dir::parse(&words[0].text) {
+            return Ok(Resolved {
+                direction: Some(d),
+                ..plain(Verb::Examine)
+            });
+        }
+    }
+    let (one_noun, preps) = grammar(cmd.verb);
+    let (noun, used) = match_noun(game, words, scope)?;
+    let rest = &words[used..];
+    if rest.is_empty() {
+        if one_noun {
+            return Ok(Resolved {
+                noun: Some(noun),
+                ..plain(cmd.verb)
+            });
+        }
+        return Err(ParseError::Missing(format!(
+            "What do you want to {} the {} {}?",
+            cmd.verb_word,
+            game.name(noun),
+            preps.first().map(|p| p.0).unwrap_or("with")
+        )));
+    }
+    let Some(&(prep, verb)) = preps.iter().find(|p| p.0 == rest[0].text) else {
+        return Err(if one_noun {
+            ParseError::OnlyUnderstood(format!("{} the {}", cmd.verb_word, game.name(noun)))
+        } else {
+            ParseError::NotUnderstood
+        });
+    };
+    let after = &rest[1..];
+    if after.is_empty() {
+        return Err(ParseError::Missing(format!(
+            "What do you want to {} the {} {}?",
+            cmd.verb_word,
+            game.name(noun),
+            prep
+        )));
+    }
+    let (second, used2) = match_noun(game, after, scope)?;
+    if used2 < after.len() {
+        return Err(ParseError::OnlyUnderstood(format!(
+            "{} the {} {} the {}",
+            cmd.verb_word,
+            game.name(noun),
+            prep,
+            game.name(second)
+        )));
+    }
+    Ok(Resolved {
+        verb,
+        noun: Some(noun),
+        second: Some(second),
+        direction: None,
+    })
+}

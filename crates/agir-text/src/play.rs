@@ -1,0 +1,592 @@
+//! Playing a game: [`Session`] holds one episode's state and steps commands with TextWorld's
+//! turn semantics (§5.1): parser errors take no turn; anything that reaches the action stage
+//! takes one, even when it fails; the quest is checked only after a turn; `moves` counts the
+//! logic actions that fired.
+
+use std::sync::Arc;
+
+use crate::admissible::{admissible_commands, applicable_actions};
+use crate::game::{role, Game};
+use crate::logic::{EntityId, Pred, Ty, NONE};
+use crate::parser::{resolve, Dir, ParseError, ParsedCommand, Resolved, Verb};
+use crate::policy::Policy;
+use crate::state::{first_match, ActionInst, World, MAX_PARAMS};
+use crate::text;
+
+/// What one step gave.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Outcome {
+    /// The game's answer, as TextWorld's clean feedback (framing and prompt removed).
+    pub feedback: String,
+    /// The score after the step.
+    pub score: i64,
+    /// Score change of this step.
+    pub reward: i64,
+    /// sign(len(previous winning policy) - len(current one)); 1 on the winning step.
+    pub intermediate_reward: i32,
+    /// Won or lost.
+    pub done: bool,
+    /// The quest is complete.
+    pub won: bool,
+    /// The game is lost (never, for tw-make custom games).
+    pub lost: bool,
+    /// The command reached Inform's action stage (it took a turn).
+    pub turn_taken: bool,
+    /// The logic action that fired (the game executed it and the state changed), if any.
+    pub logic_action: Option<ActionInst>,
+}
+
+/// One episode of a game. `Clone` is cheap (a few small vectors), to probe a command from a
+/// state and throw the copy away.
+#[derive(Clone, Debug)]
+pub struct Session {
+    game: Arc<Game>,
+    world: World,
+    score: i64,
+    moves: u32,
+    turns: u32,
+    won: bool,
+    last_action: Option<ActionInst>,
+    policy: Policy,
+    scratch: Vec<EntityId>,
+}
+
+/// Why a thing cannot be held for an action (Inform's implicit take, which TextWorld's rules
+/// turn into a refusal).
+fn implicit_take(game: &Game, world: &World, e: EntityId) -> Option<String> {
+    if world.holds(Pred::In, e, game.inventory_entity()) {
+        None
+    } else if !game.ty(e).is_portable() {
+        Some(format!("The {} is fixed in place.", game.name(e)))
+    } else {
+        Some(format!("You need to take the {} first.", game.name(e)))
+    }
+}
+
+impl Session {
+    /// A new episode (call [`Session::reset`] for the opening text).
+    pub fn new(game: Arc<Game>) -> Session {
+        let world = game.initial.clone();
+        let policy = Policy::new(&game);
+        Session {
+            game,
+            world,
+            score: 0,
+            moves: 0,
+            turns: 1,
+            won: false,
+            last_action: None,
+            policy,
+            scratch: Vec::with_capacity(16),
+        }
+    }
+
+    /// Starts over; returns the opening text: banner, objective, room description.
+    pub fn reset(&mut self) -> String {
+        *self = Session::new(self.game.clone());
+        let mut s = String::from(text::BANNER);
+        s.push_str("\n\n");
+        s.push_str(self.game.objective());
+        s.push_str("\n\n");
+        text::room_description(&self.game, &self.world, self.room(), &mut s);
+        s.trim().to_string()
+    }
+
+    /// The game.
+    pub fn game(&self) -> &Arc<Game> {
+        &self.game
+    }
+
+    /// The logic state.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The room the player is in.
+    pub fn room(&self) -> EntityId {
+        self.world
+            .with_pred(Pred::At)
+            .iter()
+            .find(|f| f.arg(0) == self.game.player_entity())
+            .map(|f| f.arg(1))
+            .unwrap_or(NONE)
+    }
+
+    /// The score.
+    pub fn score(&self) -> i64 {
+        self.score
+    }
+
+    /// Logic actions executed so far (TextWorld's `moves`).
+    pub fn moves(&self) -> u32 {
+        self.moves
+    }
+
+    /// Inform's turn counter (1 at the start, +1 per turn-taking command).
+    pub fn turns(&self) -> u32 {
+        self.turns
+    }
+
+    /// Whether the quest is complete.
+    pub fn won(&self) -> bool {
+        self.won
+    }
+
+    /// The last logic action that fired (kept when a step fires none, as TextWorld does).
+    pub fn last_action(&self) -> Option<ActionInst> {
+        self.last_action
+    }
+
+    /// The facts as TextWorld lists them: `at(P, r_1)`, sorted.
+    pub fn facts(&self) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .world
+            .facts()
+            .iter()
+            .map(|f| self.game.fact_string(*f))
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// The admissible commands, sorted.
+    pub fn admissible_commands(&self) -> Vec<String> {
+        admissible_commands(&self.game, &self.world)
+    }
+
+    /// The applicable rule instances (what the admissible commands are made of).
+    pub fn admissible_actions(&self) -> Vec<ActionInst> {
+        let mut v = Vec::new();
+        applicable_actions(&self.game, &self.world, &mut v);
+        v
+    }
+
+    /// What `look` would print now (TextWorld's `description`).
+    pub fn description(&self) -> String {
+        let mut s = String::new();
+        text::room_description(&self.game, &self.world, self.room(), &mut s);
+        s.trim().to_string()
+    }
+
+    /// What `inventory` would print now.
+    pub fn inventory(&self) -> String {
+        let mut s = String::new();
+        text::inventory(&self.game, &self.world, &mut s);
+        s
+    }
+
+    /// The remaining winning policy as commands.
+    pub fn policy_commands(&self) -> Vec<String> {
+        self.policy
+            .actions()
+            .iter()
+            .map(|a| self.game.action_command(a))
+            .collect()
+    }
+
+    /// The remaining winning policy as rule instances.
+    pub fn policy(&self) -> &[ActionInst] {
+        self.policy.actions()
+    }
+
+    /// What the player can see (§5.2), into `out`: things in the room, on supporters here, in
+    /// open containers here, carried; doors of the room.
+    pub fn scope(&self, out: &mut Vec<EntityId>) {
+        out.clear();
+        let room = self.room();
+        let inv = self.game.inventory_entity();
+        for f in self.world.with_pred(Pred::At) {
+            if f.arg(1) == room && f.arg(0) != self.game.player_entity() {
+                out.push(f.arg(0));
+            }
+        }
+        for f in self.world.with_pred(Pred::Link) {
+            if f.arg(0) == room && !out.contains(&f.arg(1)) {
+                out.push(f.arg(1));
+            }
+        }
+        for f in self.world.with_pred(Pred::In) {
+            if f.arg(1) == inv {
+                out.push(f.arg(0));
+            }
+        }
+        let n = out.len();
+        for i in 0..n {
+            let h = out[i];
+            match self.game.ty(h) {
+                Ty::S => {
+                    for f in self.world.with_pred(Pred::On) {
+                        if f.arg(1) == h {
+                            out.push(f.arg(0));
+                        }
+                    }
+                }
+                Ty::C if self.world.holds(Pred::Open, h, NONE) => {
+                    for f in self.world.with_pred(Pred::In) {
+                        if f.arg(1) == h {
+                            out.push(f.arg(0));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        out.sort_unstable();
+    }
+
+    /// Parses and steps a command.
+    pub fn step(&mut self, command: &str) -> Outcome {
+        let c = self.game.parse(command);
+        self.step_parsed(&c)
+    }
+
+    /// Steps a command parsed beforehand with [`Game::parse`].
+    pub fn step_parsed(&mut self, cmd: &ParsedCommand) -> Outcome {
+        let mut out = Outcome {
+            feedback: String::new(),
+            score: self.score,
+            reward: 0,
+            intermediate_reward: 0,
+            done: self.won,
+            won: self.won,
+            lost: false,
+            turn_taken: false,
+            logic_action: None,
+        };
+        if self.won {
+            out.feedback = format!("Please give one of the answers above.\n\n\n{}", text::END_QUESTION);
+            return out;
+        }
+        let mut scope = std::mem::take(&mut self.scratch);
+        self.scope(&mut scope);
+        let r = resolve(&self.game, cmd, &scope);
+        self.scratch = scope;
+        let r = match r.and_then(|r| self.check_from(r)) {
+            Ok(r) => r,
+            Err(e) => {
+                out.feedback = e.message(&self.game);
+                return out;
+            }
+        };
+        out.turn_taken = true;
+        self.turns += 1;
+        let (mut feedback, action, custom) = self.act(&r);
+        if let Some(a) = action {
+            let before = self.world.clone();
+            let game = self.game.clone();
+            let rule = &game.rules[a.rule as usize];
+            self.world.apply(rule, &a.args);
+            self.moves += 1;
+            self.last_action = Some(a);
+            out.logic_action = Some(a);
+            let prev = self.policy.actions().len();
+            let was_winnable = self.policy.winnable();
+            self.policy.update(&game, &a, &before, &self.world);
+            if was_winnable && self.policy.winnable() {
+                let now = self.policy.actions().len();
+                out.intermediate_reward = (prev as i64 - now as i64).signum() as i32;
+            }
+        }
+        if self.game.quest.win.iter().all(|f| self.world.has(*f)) {
+            self.won = true;
+            self.score += self.game.quest.reward;
+            out.reward = self.game.quest.reward;
+            out.score = self.score;
+            out.won = true;
+            out.done = true;
+            out.intermediate_reward = 1;
+            feedback.push_str(if custom { "\n\n\n\n" } else { "\n\n\n" });
+            text::won_text(self.score, self.game.max_score(), self.turns, &mut feedback);
+        }
+        out.feedback = feedback;
+        out
+    }
+
+    /// `take X from Y` needs X to be in or on Y, else Inform does not see X there.
+    fn check_from(&self, r: Resolved) -> Result<Resolved, ParseError> {
+        if let (Verb::Take, Some(x), Some(y)) = (r.verb, r.noun, r.second) {
+            if !(self.world.holds(Pred::In, x, y) || self.world.holds(Pred::On, x, y)) {
+                return Err(ParseError::CantSee);
+            }
+        }
+        Ok(r)
+    }
+
+    fn bind(&self, rule: Option<usize>, roles: &[(&str, EntityId)]) -> Option<ActionInst> {
+        let ri = rule?;
+        let mut b = [NONE; MAX_PARAMS];
+        for (name, e) in roles {
+            let s = self.game.slots[ri][role(name)];
+            if s != NONE {
+                b[s as usize] = *e;
+            }
+        }
+        first_match(
+            ri,
+            &self.game.rules[ri],
+            self.world.facts(),
+            &self.game.types,
+            b,
+        )
+    }
+
+    /// The Inform side of an action: its report and the logic action it fires, if it succeeds;
+    /// `custom` marks TextWorld's own reports (they end with an extra line break).
+    fn act(&self, r: &Resolved) -> (String, Option<ActionInst>, bool) {
+        let g = &*self.game;
+        let w = &self.world;
+        let room = self.room();
+        let inv = g.inventory_entity();
+        let ids = &g.ids;
+        let carried = |e: EntityId| w.holds(Pred::In, e, inv);
+        let name = |e: EntityId| g.name(e).to_string();
+        let fail = |s: String| (s, None, false);
+        match r.verb {
+            Verb::Go(d) => {
+                let p = [Pred::NorthOf, Pred::SouthOf, Pred::EastOf, Pred::WestOf][d.index()];
+                let Some(dest) = w.with_pred(p).iter().find(|f| f.arg(1) == room).map(|f| f.arg(0))
+                else {
+                    return fail("You can't go that way.".into());
+                };
+                match self.bind(ids.go[d.index()], &[("r", room), ("r'", dest)]) {
+                    Some(a) => {
+                        let mut next = w.clone();
+                        next.apply(&g.rules[a.rule as usize], &a.args);
+                        let mut s = String::new();
+                        text::room_description(g, &next, dest, &mut s);
+                        (s, Some(a), false)
+                    }
+                    None => {
+                        let door = w
+                            .with_pred(Pred::Link)
+                            .iter()
+                            .find(|f| f.arg(0) == room && f.arg(2) == dest)
+                            .map(|f| f.arg(1));
+                        match door {
+                            Some(d) => fail(format!("You have to open the {} first.", name(d))),
+                            None => fail("You can't go that way.".into()),
+                        }
+                    }
+                }
+            }
+            Verb::Look => {
+                let mut s = String::new();
+                text::room_description(g, w, room, &mut s);
+                (s, self.bind(ids.look, &[("r", room)]), false)
+            }
+            Verb::Inventory => {
+                let mut s = String::new();
+                text::inventory(g, w, &mut s);
+                (s, self.bind(ids.inventory, &[("r", room)]), false)
+            }
+            Verb::Wait => fail("Time passes.".into()),
+            Verb::Examine => {
+                if r.direction.is_some() {
+                    return fail("You see nothing unexpected in that direction.".into());
+                }
+                let x = r.noun.unwrap_or(NONE);
+                let mut s = String::new();
+                text::examine(g, w, x, &mut s);
+                let a = if g.ty(x) == Ty::D {
+                    self.bind(ids.examine_d, &[("r", room), ("d", x)])
+                } else {
+                    self.bind(ids.examine_c, &[("o", x)])
+                        .or_else(|| self.bind(ids.examine_s, &[("o", x)]))
+                        .or_else(|| self.bind(ids.examine_t, &[("t", x)]))
+                        .or_else(|| self.bind(ids.examine_i, &[("o", x)]))
+                };
+                (s, a, false)
+            }
+            Verb::Take => {
+                let x = r.noun.unwrap_or(NONE);
+                if r.second.is_none() {
+                    if carried(x) {
+                        return fail("You already have that.".into());
+                    }
+                    if !g.ty(x).is_portable() {
+                        return fail("That's fixed in place.".into());
+                    }
+                }
+                match w.location(x) {
+                    Some((Pred::At, _)) => (
+                        format!("You pick up the {} from the ground.", name(x)),
+                        self.bind(ids.take, &[("o", x), ("r", room)]),
+                        true,
+                    ),
+                    Some((Pred::In, c)) if c != inv => (
+                        format!("You take the {} from the {}.", name(x), name(c)),
+                        self.bind(ids.take_c, &[("o", x), ("c", c)]),
+                        true,
+                    ),
+                    Some((Pred::On, s)) => (
+                        format!("You take the {} from the {}.", name(x), name(s)),
+                        self.bind(ids.take_s, &[("o", x), ("s", s)]),
+                        true,
+                    ),
+                    _ => fail("You already have that.".into()),
+                }
+            }
+            Verb::Drop => {
+                let x = r.noun.unwrap_or(NONE);
+                if carried(x) {
+                    return (
+                        format!("You drop the {} on the ground.", name(x)),
+                        self.bind(ids.drop, &[("o", x), ("r", room)]),
+                        true,
+                    );
+                }
+                match w.location(x) {
+                    Some((Pred::At, _)) => fail(format!("The {} is already here.", name(x))),
+                    _ if g.ty(x) == Ty::D => fail(format!("The {} is already here.", name(x))),
+                    _ => fail("You haven't got that.".into()),
+                }
+            }
+            Verb::Open => {
+                let x = r.noun.unwrap_or(NONE);
+                let ty = g.ty(x);
+                if ty != Ty::C && ty != Ty::D {
+                    return fail("It isn't something you can open.".into());
+                }
+                if w.holds(Pred::Locked, x, NONE) {
+                    let key = w.with_pred(Pred::Match).iter().find(|f| f.arg(1) == x).map(|f| f.arg(0));
+                    return fail(match key {
+                        Some(k) => format!("You have to unlock the {} with the {} first.", name(x), name(k)),
+                        None => format!("The {} is welded shut.", name(x)),
+                    });
+                }
+                if w.holds(Pred::Open, x, NONE) {
+                    return fail("That's already open.".into());
+                }
+                let a = if ty == Ty::C {
+                    self.bind(ids.open_c, &[("c", x)])
+                } else {
+                    self.bind(ids.open_d, &[("d", x), ("r", room)])
+                };
+                let mut s = format!("You open the {}", name(x));
+                if ty == Ty::C {
+                    let mut things = Vec::new();
+                    w.contents(Pred::In, x, &mut things);
+                    if !things.is_empty() {
+                        s.push_str(", revealing ");
+                        text::list(g, &things, &mut s);
+                    }
+                }
+                s.push('.');
+                (s, a, false)
+            }
+            Verb::Close => {
+                let x = r.noun.unwrap_or(NONE);
+                let ty = g.ty(x);
+                if ty != Ty::C && ty != Ty::D {
+                    return fail("It isn't something you can close.".into());
+                }
+                if !w.holds(Pred::Open, x, NONE) {
+                    return fail("That's already closed.".into());
+                }
+                let a = if ty == Ty::C {
+                    self.bind(ids.close_c, &[("c", x)])
+                } else {
+                    self.bind(ids.close_d, &[("d", x), ("r", room)])
+                };
+                (format!("You close the {}.", name(x)), a, false)
+            }
+            Verb::Lock | Verb::Unlock => {
+                let lock = r.verb == Verb::Lock;
+                let x = r.noun.unwrap_or(NONE);
+                let k = r.second.unwrap_or(NONE);
+                if let Some(m) = implicit_take(g, w, k) {
+                    return fail(m);
+                }
+                let ty = g.ty(x);
+                if ty != Ty::C && ty != Ty::D {
+                    return fail(format!(
+                        "That doesn't seem to be something you can {}.",
+                        if lock { "lock" } else { "unlock" }
+                    ));
+                }
+                let locked = w.holds(Pred::Locked, x, NONE);
+                if lock {
+                    if locked {
+                        return fail("That's locked at the moment.".into());
+                    }
+                    if w.holds(Pred::Open, x, NONE) {
+                        return fail(format!("First you would have to close the {}.", name(x)));
+                    }
+                } else if !locked {
+                    return fail("That's unlocked at the moment.".into());
+                }
+                if !w.holds(Pred::Match, k, x) {
+                    return fail("That doesn't seem to fit the lock.".into());
+                }
+                let rule = match (lock, ty) {
+                    (true, Ty::C) => ids.lock_c,
+                    (false, Ty::C) => ids.unlock_c,
+                    (true, _) => ids.lock_d,
+                    (false, _) => ids.unlock_d,
+                };
+                let role = if ty == Ty::C { "c" } else { "d" };
+                let a = self.bind(rule, &[(role, x), ("k", k), ("r", room)]);
+                (
+                    format!("You {} the {}.", if lock { "lock" } else { "unlock" }, name(x)),
+                    a,
+                    false,
+                )
+            }
+            Verb::Put | Verb::Insert => {
+                let put = r.verb == Verb::Put;
+                let x = r.noun.unwrap_or(NONE);
+                let y = r.second.unwrap_or(NONE);
+                if let Some(m) = implicit_take(g, w, x) {
+                    return fail(m);
+                }
+                if x == y {
+                    return fail(if put {
+                        "You can't put something on top of itself.".into()
+                    } else {
+                        "You can't put something inside itself.".into()
+                    });
+                }
+                if put {
+                    if g.ty(y) != Ty::S {
+                        return fail(format!("Putting things on the {} would achieve nothing.", name(y)));
+                    }
+                    (
+                        format!("You put the {} on the {}.", name(x), name(y)),
+                        self.bind(ids.put, &[("o", x), ("s", y), ("r", room)]),
+                        false,
+                    )
+                } else {
+                    if g.ty(y) != Ty::C {
+                        return fail("That can't contain things.".into());
+                    }
+                    if !w.holds(Pred::Open, y, NONE) {
+                        return fail(format!("The {} is closed.", name(y)));
+                    }
+                    (
+                        format!("You put the {} into the {}.", name(x), name(y)),
+                        self.bind(ids.insert, &[("o", x), ("c", y), ("r", room)]),
+                        false,
+                    )
+                }
+            }
+            Verb::Eat => {
+                let x = r.noun.unwrap_or(NONE);
+                if g.ty(x) != Ty::F {
+                    return fail("That's plainly inedible.".into());
+                }
+                if !carried(x) {
+                    return fail(format!("You need to take the {} first.", name(x)));
+                }
+                (
+                    format!("You eat the {}. Not bad.", name(x)),
+                    self.bind(ids.eat, &[("f", x)]),
+                    false,
+                )
+            }
+            Verb::Empty | Verb::Unknown => fail(String::new()),
+        }
+    }
+}
+
+#[allow(dead_code)]
+fn _dir_is_used(_: Dir) {}

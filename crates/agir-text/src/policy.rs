@@ -1,0 +1,162 @@
+//! The quest's winning policy as TextWorld tracks it (§3): start from the quest's actions; after
+//! every action, first try to shorten the policy by dropping a contiguous block of it when the
+//! rest still wins from the new state; otherwise, when the action undid something the policy
+//! needs, put its reverse in before the first action that needs it. If what is left does not win
+//! (a case TextWorld's dependency tree handles in its own way), a breadth-first planner finds a
+//! shortest policy; if none exists the quest is unfinishable and the policy is empty.
+
+use std::collections::{HashSet, VecDeque};
+
+use crate::admissible::applicable_actions;
+use crate::game::Game;
+use crate::logic::Fact;
+use crate::state::{applicable, ground, ActionInst, World};
+
+/// Whether `seq` can be executed in order from `world` and ends with the quest won.
+pub fn wins(game: &Game, world: &World, seq: &[ActionInst]) -> bool {
+    let mut w = world.clone();
+    for a in seq {
+        let r = &game.rules[a.rule as usize];
+        if !applicable(r, &a.args, &w) {
+            return false;
+        }
+        w.apply(r, &a.args);
+    }
+    game.quest.win.iter().all(|f| w.has(*f))
+}
+
+fn compress_once(game: &Game, world: &World, p: &[ActionInst]) -> Option<Vec<ActionInst>> {
+    // TextWorld's loop runs over the policy plus the quest's trigger; the trigger always stays.
+    let n = p.len() + 1;
+    for j in 0..n {
+        for i in ((j + 1)..n).rev() {
+            let shorter: Vec<ActionInst> = p[..j].iter().chain(&p[i..]).copied().collect();
+            if wins(game, world, &shorter) {
+                return Some(shorter);
+            }
+        }
+    }
+    None
+}
+
+fn added(game: &Game, a: &ActionInst) -> Vec<Fact> {
+    let r = &game.rules[a.rule as usize];
+    let pre: Vec<Fact> = r.pre.iter().map(|x| ground(x, &a.args)).collect();
+    r.post
+        .iter()
+        .map(|x| ground(x, &a.args))
+        .filter(|f| !pre.contains(f))
+        .collect()
+}
+
+/// The reverse of `done` (applied in `before`, giving `after`): the instance of the reverse
+/// rule that takes `after` back to `before`.
+fn reverse_of(game: &Game, done: &ActionInst, before: &World, after: &World) -> Option<ActionInst> {
+    let rev = game.rules[done.rule as usize].reverse?;
+    if rev == done.rule as usize {
+        return None;
+    }
+    let mut acts = Vec::new();
+    applicable_actions(game, after, &mut acts);
+    acts.into_iter().filter(|a| a.rule as usize == rev).find(|a| {
+        let mut w = after.clone();
+        w.apply(&game.rules[rev], &a.args);
+        w.facts() == before.facts()
+    })
+}
+
+/// A shortest winning sequence from `world`, if any (breadth-first over fact sets).
+pub fn plan(game: &Game, world: &World) -> Option<Vec<ActionInst>> {
+    let mut seen: HashSet<Vec<Fact>> = HashSet::new();
+    let mut queue: VecDeque<(World, Vec<ActionInst>)> = VecDeque::new();
+    seen.insert(world.facts().to_vec());
+    queue.push_back((world.clone(), Vec::new()));
+    let mut acts = Vec::new();
+    while let Some((w, path)) = queue.pop_front() {
+        if game.quest.win.iter().all(|f| w.has(*f)) {
+            return Some(path);
+        }
+        if path.len() >= 32 || seen.len() > 200_000 {
+            continue;
+        }
+        applicable_actions(game, &w, &mut acts);
+        for a in &acts {
+            let mut n = w.clone();
+            n.apply(&game.rules[a.rule as usize], &a.args);
+            if seen.insert(n.facts().to_vec()) {
+                let mut p = path.clone();
+                p.push(*a);
+                queue.push_back((n, p));
+            }
+        }
+    }
+    None
+}
+
+/// The tracked winning policy.
+#[derive(Clone, Debug)]
+pub struct Policy {
+    actions: Vec<ActionInst>,
+    winnable: bool,
+}
+
+impl Policy {
+    /// The quest's own actions.
+    pub fn new(game: &Game) -> Policy {
+        Policy {
+            actions: game.quest.actions.clone(),
+            winnable: true,
+        }
+    }
+
+    /// The remaining actions (empty once won or unfinishable).
+    pub fn actions(&self) -> &[ActionInst] {
+        &self.actions
+    }
+
+    /// Whether the quest can still be finished.
+    pub fn winnable(&self) -> bool {
+        self.winnable
+    }
+
+    /// Updates after `done` took `before` to `after`.
+    pub fn update(&mut self, game: &Game, done: &ActionInst, before: &World, after: &World) {
+        if !self.winnable {
+            return;
+        }
+        if game.quest.win.iter().all(|f| after.has(*f)) {
+            self.actions.clear();
+            return;
+        }
+        let mut compressed = false;
+        while let Some(p) = compress_once(game, after, &self.actions) {
+            self.actions = p;
+            compressed = true;
+        }
+        if !compressed {
+            if let Some(rev) = reverse_of(game, done, before, after) {
+                let add = added(game, &rev);
+                let needs = |a: &ActionInst| {
+                    let r = &game.rules[a.rule as usize];
+                    r.pre.iter().any(|x| add.contains(&ground(x, &a.args)))
+                };
+                let at = self.actions.iter().position(needs);
+                let trigger_needs = game.quest.win.iter().any(|f| add.contains(f));
+                match at {
+                    Some(i) => self.actions.insert(i, rev),
+                    None if trigger_needs => self.actions.push(rev),
+                    None => {}
+                }
+            }
+        }
+        if !wins(game, after, &self.actions) {
+            match plan(game, after) {
+                Some(p) => self.actions = p,
+                None => {
+                    self.actions.clear();
+                    self.winnable = false;
+                }
+            }
+        }
+    }
+}
