@@ -10,13 +10,19 @@ use crate::state::{for_each_match, ActionInst, World, MAX_PARAMS};
 pub fn applicable_actions(game: &Game, world: &World, out: &mut Vec<ActionInst>) {
     out.clear();
     for (i, r) in game.rules.iter().enumerate() {
-        for_each_match(r, world.facts(), &game.types, [NONE; MAX_PARAMS], &mut |b| {
-            out.push(ActionInst {
-                rule: i as u8,
-                args: *b,
-            });
-            true
-        });
+        for_each_match(
+            r,
+            world.facts(),
+            &game.types,
+            [NONE; MAX_PARAMS],
+            &mut |b| {
+                out.push(ActionInst {
+                    rule: i as u8,
+                    args: *b,
+                });
+                true
+            },
+        );
     }
 }
 

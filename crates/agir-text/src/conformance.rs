@@ -217,7 +217,11 @@ pub fn load(game_path: &Path) -> Result<Case, TraceError> {
     };
     let name = game_path
         .file_name()
-        .map(|n| n.to_string_lossy().trim_end_matches(".game.json").to_string())
+        .map(|n| {
+            n.to_string_lossy()
+                .trim_end_matches(".game.json")
+                .to_string()
+        })
         .unwrap_or_default();
     Ok(Case {
         name,
@@ -235,7 +239,8 @@ pub fn shipped() -> Vec<(&'static str, &'static str, &'static str, &'static [u8]
                 $n,
                 include_str!(concat!("../conformance/textworld/", $n, ".game.json")),
                 include_str!(concat!("../conformance/textworld/", $n, ".trace.jsonl")),
-                include_bytes!(concat!("../conformance/textworld/", $n, ".probes.json.gz")).as_slice(),
+                include_bytes!(concat!("../conformance/textworld/", $n, ".probes.json.gz"))
+                    .as_slice(),
             )
         };
     }
@@ -330,7 +335,13 @@ struct Recorder<'a> {
 }
 
 impl Recorder<'_> {
-    fn cmp<T: PartialEq + std::fmt::Debug>(&mut self, at: &dyn Fn() -> String, field: &'static str, expected: &T, got: &T) {
+    fn cmp<T: PartialEq + std::fmt::Debug>(
+        &mut self,
+        at: &dyn Fn() -> String,
+        field: &'static str,
+        expected: &T,
+        got: &T,
+    ) {
         if expected == got {
             return;
         }
@@ -341,7 +352,12 @@ impl Recorder<'_> {
         };
         let d = map.entry(field).or_default();
         d.count += 1;
-        if d.examples.len() < 3 {
+        if d.examples.len()
+            < std::env::var("AGIR_DIFFS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(3)
+        {
             d.examples.push(Diff {
                 at: at(),
                 field,
@@ -352,38 +368,71 @@ impl Recorder<'_> {
     }
 }
 
-fn compare_line(rec: &mut Recorder, s: &Session, line: &TraceLine, out: Option<&Outcome>, feedback: &str) {
+fn compare_line(
+    rec: &mut Recorder,
+    s: &Session,
+    line: &TraceLine,
+    out: Option<&Outcome>,
+    feedback: &str,
+) {
     let at = || match &line.command {
         Some(c) => format!("step {} ({c})", line.step),
         None => "reset".to_string(),
     };
     let g = s.game();
     rec.cmp(&at, "facts", &line.facts, &s.facts());
-    rec.cmp(&at, "admissible_commands", &line.admissible_commands, &s.admissible_commands());
+    rec.cmp(
+        &at,
+        "admissible_commands",
+        &line.admissible_commands,
+        &s.admissible_commands(),
+    );
     rec.cmp(&at, "score", &line.score, &s.score());
     rec.cmp(&at, "won", &line.won, &s.won());
     rec.cmp(&at, "done", &line.done, &s.won());
     rec.cmp(&at, "lost", &line.lost, &false);
     if let Some(o) = out {
         rec.cmp(&at, "reward", &line.reward, &o.reward);
-        rec.cmp(&at, "intermediate_reward", &line.intermediate_reward, &(o.intermediate_reward as i64));
+        rec.cmp(
+            &at,
+            "intermediate_reward",
+            &line.intermediate_reward,
+            &(o.intermediate_reward as i64),
+        );
     }
     rec.cmp(&at, "feedback", &line.feedback.as_str(), &feedback);
     rec.cmp(&at, "description", &line.description, &s.description());
     rec.cmp(&at, "inventory", &line.inventory, &s.inventory());
-    rec.cmp(&at, "policy_commands", &line.policy_commands, &s.policy_commands());
+    rec.cmp(
+        &at,
+        "policy_commands",
+        &line.policy_commands,
+        &s.policy_commands(),
+    );
     rec.cmp(&at, "moves", &line.moves, &s.moves());
-    rec.cmp(&at, "last_action", &line.last_action, &s.last_action().map(|a| g.action_string(&a)));
+    rec.cmp(
+        &at,
+        "last_action",
+        &line.last_action,
+        &s.last_action().map(|a| g.action_string(&a)),
+    );
     // On the winning turn the status line is not redrawn, so it still shows the turn before.
     if !s.won() || out.map(|o| !o.won).unwrap_or(false) {
-        rec.cmp(&at, "status turns", &line.i7_status_score_turns[1], &(s.turns() as i64));
+        rec.cmp(
+            &at,
+            "status turns",
+            &line.i7_status_score_turns[1],
+            &(s.turns() as i64),
+        );
     }
 }
 
 /// Replays a case.
 pub fn replay(case: &Case) -> Report {
     let mut report = Report::default();
-    let mut rec = Recorder { report: &mut report };
+    let mut rec = Recorder {
+        report: &mut report,
+    };
     let mut s = Session::new(case.game.clone());
     let opening = s.reset();
     compare_line(&mut rec, &s, &case.trace[0], None, &opening);
@@ -396,7 +445,12 @@ pub fn replay(case: &Case) -> Report {
                     let mut c = s.clone();
                     let o = c.step(cmd);
                     let at = || format!("probe state {} ({cmd})", i - 1);
-                    rec.cmp(&at, "probe feedback", &p.strings[row.0].as_str(), &o.feedback.as_str());
+                    rec.cmp(
+                        &at,
+                        "probe feedback",
+                        &p.strings[row.0].as_str(),
+                        &o.feedback.as_str(),
+                    );
                     // The recorder read the score off Inform's status line, which is not redrawn
                     // on the winning turn: a winning probe records a delta of 0.
                     let status_delta = if o.won { 0 } else { o.reward };

@@ -7,8 +7,8 @@ use serde::Deserialize;
 
 use crate::error::GameError;
 use crate::logic::{
-    check_supported, rules_in_logic, standard_rules, EntityId, Fact, Pred, Rule, TemplatePart,
-    Ty, NONE,
+    check_supported, rules_in_logic, standard_rules, EntityId, Fact, Pred, Rule, TemplatePart, Ty,
+    NONE,
 };
 use crate::state::{for_each_match, ActionInst, World, MAX_PARAMS};
 use crate::text::{parse_text, Node};
@@ -298,7 +298,11 @@ impl Game {
                 let present = rules_in_logic(&kb.logic);
                 standard_rules()
                     .into_iter()
-                    .filter(|r| present.iter().any(|p| p.starts_with(&format!("{} ::", r.name))))
+                    .filter(|r| {
+                        present
+                            .iter()
+                            .any(|p| p.starts_with(&format!("{} ::", r.name)))
+                    })
                     .collect()
             }
             None => standard_rules(),

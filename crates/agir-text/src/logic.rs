@@ -173,7 +173,12 @@ pub const NONE: u8 = 0xff;
 impl Fact {
     /// Builds a fact.
     pub fn new(p: Pred, args: [u8; 3]) -> Fact {
-        Fact(((p as u32) << 24) | ((args[0] as u32) << 16) | ((args[1] as u32) << 8) | args[2] as u32)
+        Fact(
+            ((p as u32) << 24)
+                | ((args[0] as u32) << 16)
+                | ((args[1] as u32) << 8)
+                | args[2] as u32,
+        )
     }
     /// Its predicate.
     pub fn pred(self) -> Pred {
@@ -346,7 +351,10 @@ pub const SUPPORTED_REVERSE: [(&str, &str); 15] = [
 ];
 
 /// `examine/t`'s rule, command (it is in the `t` type block).
-const EXAMINE_T: (&str, &str) = ("examine/t :: at(P, r) & $at(t, r) -> at(P, r)", "examine {t}");
+const EXAMINE_T: (&str, &str) = (
+    "examine/t :: at(P, r) & $at(t, r) -> at(P, r)",
+    "examine {t}",
+);
 
 /// The normalised rule text: single spaces, no trailing `;`.
 pub fn normalise(s: &str) -> String {
@@ -364,11 +372,7 @@ fn placeholder_type(name: &str) -> Option<Ty> {
     Ty::parse(base)
 }
 
-fn parse_atom(
-    text: &str,
-    params: &mut Vec<(String, Ty)>,
-    rule: &str,
-) -> Result<Atom, GameError> {
+fn parse_atom(text: &str, params: &mut Vec<(String, Ty)>, rule: &str) -> Result<Atom, GameError> {
     let bad = |why: &str| GameError::BadRule {
         rule: rule.to_string(),
         why: why.to_string(),
@@ -572,6 +576,9 @@ mod tests {
     #[test]
     fn facts_pack_and_unpack() {
         let f = Fact::new(Pred::Link, [3, 7, 200]);
-        assert_eq!((f.pred(), f.arg(0), f.arg(1), f.arg(2)), (Pred::Link, 3, 7, 200));
+        assert_eq!(
+            (f.pred(), f.arg(0), f.arg(1), f.arg(2)),
+            (Pred::Link, 3, 7, 200)
+        );
     }
 }

@@ -8,7 +8,8 @@
 //! sentence." where the verb needs a preposition there).
 
 use crate::game::{dict_word, Game};
-use crate::logic::EntityId;
+use crate::logic::{EntityId, Pred};
+use crate::state::World;
 
 /// A compass direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -136,7 +137,9 @@ impl ParseError {
             ParseError::CantSee => "You can't see any such thing.".into(),
             ParseError::NotAVerb => "That's not a verb I recognise.".into(),
             ParseError::Pardon => "I beg your pardon?".into(),
-            ParseError::OnlyUnderstood(s) => format!("I only understood you as far as wanting to {s}."),
+            ParseError::OnlyUnderstood(s) => {
+                format!("I only understood you as far as wanting to {s}.")
+            }
             ParseError::NotUnderstood => "I didn't understand that sentence.".into(),
             ParseError::WhichOne(es) => {
                 let mut s = String::from("Which do you mean, ");
@@ -177,7 +180,9 @@ impl Game {
                 }
                 _ => Verb::Unknown,
             },
-            w if Dir::parse(w).is_some() && rest.is_empty() => Verb::Go(Dir::parse(w).unwrap_or(Dir::North)),
+            w if Dir::parse(w).is_some() && rest.is_empty() => {
+                Verb::Go(Dir::parse(w).unwrap_or(Dir::North))
+            }
             "look" | "l" => {
                 if rest.first() == Some(&"at") {
                     rest.remove(0);
@@ -283,6 +288,7 @@ fn match_noun(
 pub fn resolve(
     game: &Game,
     cmd: &ParsedCommand,
+    world: &World,
     scope: &[EntityId],
 ) -> Result<Resolved, ParseError> {
     let plain = |verb| Resolved {
@@ -322,6 +328,9 @@ pub fn resolve(
                 ..plain(Verb::Examine)
             });
         }
+    }
+    if cmd.verb == Verb::Take {
+        return resolve_take(game, cmd, world, scope);
     }
     let (one_noun, preps) = grammar(cmd.verb);
     let (noun, used) = match_noun(game, words, scope)?;
@@ -372,4 +381,84 @@ pub fn resolve(
         second: Some(second),
         direction: None,
     })
+}
+
+/// Inform's parser errors by strength: when several grammar lines fail, the strongest wins.
+fn strength(e: &ParseError) -> u8 {
+    match e {
+        ParseError::NotUnderstood => 1,
+        ParseError::OnlyUnderstood(_) => 2,
+        ParseError::CantSee => 4,
+        _ => 9,
+    }
+}
+
+/// `take` has two grammar lines, `take [things]` and `take [things inside] from [something]`.
+/// For the second, Inform looks ahead to the noun after `from` and then looks for the first noun
+/// only among the things in or on it.
+fn resolve_take(
+    game: &Game,
+    cmd: &ParsedCommand,
+    world: &World,
+    scope: &[EntityId],
+) -> Result<Resolved, ParseError> {
+    let words = &cmd.words;
+    let plain = |noun, second| Resolved {
+        verb: Verb::Take,
+        noun,
+        second,
+        direction: None,
+    };
+    // Line 1: take [things].
+    let line1 = match match_noun(game, words, scope) {
+        Err(e) => Err(e),
+        Ok((n, used)) if used == words.len() => return Ok(plain(Some(n), None)),
+        Ok((n, _)) => Err(ParseError::OnlyUnderstood(format!(
+            "{} the {}",
+            cmd.verb_word,
+            game.name(n)
+        ))),
+    };
+    // Line 2: take [things inside] from [something].
+    let line2 = (|| {
+        let Some(j) = words
+            .iter()
+            .skip(1)
+            .position(|w| w.text == "from")
+            .map(|j| j + 1)
+        else {
+            return Err(ParseError::NotUnderstood);
+        };
+        // When the look-ahead finds no second noun, the first is looked for everywhere.
+        let inside: Vec<EntityId> = match match_noun(game, &words[j + 1..], scope) {
+            Ok((holder, _)) => scope
+                .iter()
+                .copied()
+                .filter(
+                    |&e| matches!(world.location(e), Some((Pred::In | Pred::On, h)) if h == holder),
+                )
+                .collect(),
+            Err(_) => scope.to_vec(),
+        };
+        let (n, used) = match_noun(game, words, &inside)?;
+        if words.get(used).map(|w| w.text.as_str()) != Some("from") {
+            return Err(ParseError::NotUnderstood);
+        }
+        let after = &words[used + 1..];
+        let (second, used2) = match_noun(game, after, scope)?;
+        if used2 < after.len() {
+            return Err(ParseError::OnlyUnderstood(format!(
+                "{} the {} from the {}",
+                cmd.verb_word,
+                game.name(n),
+                game.name(second)
+            )));
+        }
+        Ok(plain(Some(n), Some(second)))
+    })();
+    match (line1, line2) {
+        (_, Ok(r)) => Ok(r),
+        (Err(a), Err(b)) => Err(if strength(&b) > strength(&a) { b } else { a }),
+        (Ok(r), _) => Ok(r),
+    }
 }

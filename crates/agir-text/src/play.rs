@@ -8,7 +8,7 @@ use std::sync::Arc;
 use crate::admissible::{admissible_commands, applicable_actions};
 use crate::game::{role, Game};
 use crate::logic::{EntityId, Pred, Ty, NONE};
-use crate::parser::{resolve, Dir, ParseError, ParsedCommand, Resolved, Verb};
+use crate::parser::{resolve, Dir, ParsedCommand, Resolved, Verb};
 use crate::policy::Policy;
 use crate::state::{first_match, ActionInst, World, MAX_PARAMS};
 use crate::text;
@@ -254,14 +254,17 @@ impl Session {
             logic_action: None,
         };
         if self.won {
-            out.feedback = format!("Please give one of the answers above.\n\n\n{}", text::END_QUESTION);
+            out.feedback = format!(
+                "Please give one of the answers above.\n\n\n{}",
+                text::END_QUESTION
+            );
             return out;
         }
         let mut scope = std::mem::take(&mut self.scratch);
         self.scope(&mut scope);
-        let r = resolve(&self.game, cmd, &scope);
+        let r = resolve(&self.game, cmd, &self.world, &scope);
         self.scratch = scope;
-        let r = match r.and_then(|r| self.check_from(r)) {
+        let r = match r {
             Ok(r) => r,
             Err(e) => {
                 out.feedback = e.message(&self.game);
@@ -302,16 +305,6 @@ impl Session {
         out
     }
 
-    /// `take X from Y` needs X to be in or on Y, else Inform does not see X there.
-    fn check_from(&self, r: Resolved) -> Result<Resolved, ParseError> {
-        if let (Verb::Take, Some(x), Some(y)) = (r.verb, r.noun, r.second) {
-            if !(self.world.holds(Pred::In, x, y) || self.world.holds(Pred::On, x, y)) {
-                return Err(ParseError::CantSee);
-            }
-        }
-        Ok(r)
-    }
-
     fn bind(&self, rule: Option<usize>, roles: &[(&str, EntityId)]) -> Option<ActionInst> {
         let ri = rule?;
         let mut b = [NONE; MAX_PARAMS];
@@ -344,7 +337,11 @@ impl Session {
         match r.verb {
             Verb::Go(d) => {
                 let p = [Pred::NorthOf, Pred::SouthOf, Pred::EastOf, Pred::WestOf][d.index()];
-                let Some(dest) = w.with_pred(p).iter().find(|f| f.arg(1) == room).map(|f| f.arg(0))
+                let Some(dest) = w
+                    .with_pred(p)
+                    .iter()
+                    .find(|f| f.arg(1) == room)
+                    .map(|f| f.arg(0))
                 else {
                     return fail("You can't go that way.".into());
                 };
@@ -448,9 +445,17 @@ impl Session {
                     return fail("It isn't something you can open.".into());
                 }
                 if w.holds(Pred::Locked, x, NONE) {
-                    let key = w.with_pred(Pred::Match).iter().find(|f| f.arg(1) == x).map(|f| f.arg(0));
+                    let key = w
+                        .with_pred(Pred::Match)
+                        .iter()
+                        .find(|f| f.arg(1) == x)
+                        .map(|f| f.arg(0));
                     return fail(match key {
-                        Some(k) => format!("You have to unlock the {} with the {} first.", name(x), name(k)),
+                        Some(k) => format!(
+                            "You have to unlock the {} with the {} first.",
+                            name(x),
+                            name(k)
+                        ),
                         None => format!("The {} is welded shut.", name(x)),
                     });
                 }
@@ -527,7 +532,11 @@ impl Session {
                 let role = if ty == Ty::C { "c" } else { "d" };
                 let a = self.bind(rule, &[(role, x), ("k", k), ("r", room)]);
                 (
-                    format!("You {} the {}.", if lock { "lock" } else { "unlock" }, name(x)),
+                    format!(
+                        "You {} the {}.",
+                        if lock { "lock" } else { "unlock" },
+                        name(x)
+                    ),
                     a,
                     false,
                 )
@@ -548,7 +557,10 @@ impl Session {
                 }
                 if put {
                     if g.ty(y) != Ty::S {
-                        return fail(format!("Putting things on the {} would achieve nothing.", name(y)));
+                        return fail(format!(
+                            "Putting things on the {} would achieve nothing.",
+                            name(y)
+                        ));
                     }
                     (
                         format!("You put the {} on the {}.", name(x), name(y)),

@@ -58,11 +58,13 @@ fn reverse_of(game: &Game, done: &ActionInst, before: &World, after: &World) -> 
     }
     let mut acts = Vec::new();
     applicable_actions(game, after, &mut acts);
-    acts.into_iter().filter(|a| a.rule as usize == rev).find(|a| {
-        let mut w = after.clone();
-        w.apply(&game.rules[rev], &a.args);
-        w.facts() == before.facts()
-    })
+    acts.into_iter()
+        .filter(|a| a.rule as usize == rev)
+        .find(|a| {
+            let mut w = after.clone();
+            w.apply(&game.rules[rev], &a.args);
+            w.facts() == before.facts()
+        })
 }
 
 /// A shortest winning sequence from `world`, if any (breadth-first over fact sets).

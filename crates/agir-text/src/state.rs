@@ -92,7 +92,12 @@ impl World {
             let f = ground(a, args);
             if let Err(i) = self.facts.binary_search(&f) {
                 self.facts.insert(i, f);
-                if matches!(f.pred(), Pred::At | Pred::In | Pred::On) {
+                // A fact the rule takes and gives back (`examine/I`) moves nothing.
+                let kept = rule
+                    .pre
+                    .iter()
+                    .any(|p| p.pred == a.pred && p.args == a.args);
+                if !kept && matches!(f.pred(), Pred::At | Pred::In | Pred::On) {
                     self.clock += 1;
                     self.stamps[f.arg(0) as usize] = self.clock;
                 }

@@ -44,11 +44,7 @@ pub enum Node {
     If(Vec<(Cond, Vec<Node>)>, Vec<Node>),
 }
 
-fn parse_cond(
-    s: &str,
-    this: EntityId,
-    id_of: &dyn Fn(&str) -> Option<EntityId>,
-) -> Option<Cond> {
+fn parse_cond(s: &str, this: EntityId, id_of: &dyn Fn(&str) -> Option<EntityId>) -> Option<Cond> {
     let parts: Vec<&str> = s.split(" and ").map(str::trim).collect();
     if parts.len() > 1 {
         return parts
@@ -80,7 +76,13 @@ fn parse_cond(
         ("there is nothing on ", Pred::On, false),
     ] {
         if let Some(x) = s.strip_prefix(prefix) {
-            return ent(x).map(|e| if some { Cond::Something(p, e) } else { Cond::Nothing(p, e) });
+            return ent(x).map(|e| {
+                if some {
+                    Cond::Something(p, e)
+                } else {
+                    Cond::Nothing(p, e)
+                }
+            });
         }
     }
     if let Some(x) = s.strip_suffix(" contains nothing") {
@@ -193,12 +195,10 @@ pub fn render(nodes: &[Node], game: &Game, world: &World, out: &mut String) {
                 world.contents(*p, *e, &mut things);
                 list(game, &things, out);
             }
-            Node::If(branches, otherwise) => {
-                match branches.iter().find(|(c, _)| eval(c, world)) {
-                    Some((_, body)) => render(body, game, world, out),
-                    None => render(otherwise, game, world, out),
-                }
-            }
+            Node::If(branches, otherwise) => match branches.iter().find(|(c, _)| eval(c, world)) {
+                Some((_, body)) => render(body, game, world, out),
+                None => render(otherwise, game, world, out),
+            },
         }
     }
 }

@@ -8,7 +8,13 @@ fn shipped_traces_replay_with_equal_logic() {
     for (name, game, trace, probes) in shipped() {
         let case = case_from(name, game, trace, Some(probes)).unwrap();
         let r = replay(&case);
-        println!("{name}: {} steps, {} probes, {} logic diffs, {} text diffs", r.steps, r.probes, r.logic_count(), r.text_count());
+        println!(
+            "{name}: {} steps, {} probes, {} logic diffs, {} text diffs",
+            r.steps,
+            r.probes,
+            r.logic_count(),
+            r.text_count()
+        );
         for (f, d) in r.logic.iter().chain(r.text.iter()) {
             println!("  {f}: {}", d.count);
             for e in &d.examples {
@@ -16,7 +22,10 @@ fn shipped_traces_replay_with_equal_logic() {
             }
         }
         assert_eq!(r.steps, 60);
-        assert_eq!(r.probes, 59 * case.probes.as_ref().unwrap().probe_commands.len());
+        assert_eq!(
+            r.probes,
+            59 * case.probes.as_ref().unwrap().probe_commands.len()
+        );
         assert!(r.passed(), "{name}: logic differences");
         text_total += r.text_count();
     }
