@@ -126,6 +126,12 @@ enum Suite {
         /// Trace files or folders.
         files: Vec<PathBuf>,
     },
+    /// Replay TextWorld traces: folders of `*.game.json` with their `.trace.jsonl` (and
+    /// `.probes.json.gz`) beside them, or game / trace files; with none, the shipped traces.
+    Textworld {
+        /// Folders, `X.game.json` or `X.trace.jsonl` files.
+        files: Vec<PathBuf>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -190,6 +196,9 @@ fn main() -> ExitCode {
         Command::Conformance {
             suite: Suite::Minigrid { files },
         } => commands::conformance::minigrid(&files),
+        Command::Conformance {
+            suite: Suite::Textworld { files },
+        } => commands::conformance::textworld(&files),
         Command::Layout { env, seed, count } => commands::layout::run(&env, seed, count),
         Command::Render {
             env,

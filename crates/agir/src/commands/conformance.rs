@@ -1,4 +1,4 @@
-//! `agir conformance minigrid`.
+//! `agir conformance minigrid` and `agir conformance textworld`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -84,4 +84,134 @@ pub fn minigrid(paths: &[PathBuf]) -> Result<ExitCode> {
 
 fn display(p: &Path) -> String {
     p.display().to_string()
+}
+
+/// The games named on the command line: folders expanded to their `*.game.json` (sorted), trace
+/// files mapped to the game beside them.
+fn expand_textworld(paths: &[PathBuf]) -> Vec<Result<PathBuf, String>> {
+    let mut out = Vec::new();
+    for p in paths {
+        let n = p.to_string_lossy().to_string();
+        if p.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
+                .into_iter()
+                .flatten()
+                .flatten()
+                .map(|e| e.path())
+                .filter(|f| f.to_string_lossy().ends_with(".game.json"))
+                .collect();
+            files.sort();
+            out.extend(files.into_iter().map(Ok));
+        } else if n.ends_with(".game.json") {
+            out.push(Ok(p.clone()));
+        } else if let Some(stem) = n.strip_suffix(".trace.jsonl") {
+            out.push(Ok(PathBuf::from(format!("{stem}.game.json"))));
+        } else if !p.exists() {
+            out.push(Err(format!(
+                "ERROR {n}: cannot read it: no such file or folder"
+            )));
+        } else {
+            out.push(Err(format!(
+                "ERROR {n}: not a TextWorld game or trace: give X.game.json (with X.trace.jsonl beside it), X.trace.jsonl or a folder of them"
+            )));
+        }
+    }
+    out
+}
+
+fn clip(s: &str) -> String {
+    const MAX: usize = 160;
+    if s.chars().count() <= MAX {
+        s.to_string()
+    } else {
+        format!("{}...", s.chars().take(MAX).collect::<String>())
+    }
+}
+
+fn textworld_report(
+    name: &str,
+    case: Result<agir_text::conformance::Case, agir_text::conformance::TraceError>,
+) -> bool {
+    let case = match case {
+        Ok(c) => c,
+        Err(e) => {
+            println!("ERROR {name}: {e}");
+            return false;
+        }
+    };
+    let r = agir_text::conformance::replay(&case);
+    let summary = |m: &std::collections::BTreeMap<&str, agir_text::conformance::FieldDiffs>| {
+        m.iter()
+            .map(|(f, d)| format!("{f} {}", d.count))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let text = if r.text.is_empty() {
+        "text exact".to_string()
+    } else {
+        format!("text differences: {}", summary(&r.text))
+    };
+    let ok = r.passed();
+    if ok {
+        println!(
+            "PASS  {name} ({} steps, {} probes; {text})",
+            r.steps, r.probes
+        );
+    } else {
+        println!(
+            "FAIL  {name} ({} steps, {} probes): logic differences: {}; {text}",
+            r.steps,
+            r.probes,
+            summary(&r.logic)
+        );
+    }
+    for d in r.logic.values().chain(r.text.values()) {
+        for e in &d.examples {
+            println!(
+                "      {} at {}: expected {}, got {}",
+                e.field,
+                e.at,
+                clip(&e.expected),
+                clip(&e.got)
+            );
+        }
+    }
+    ok
+}
+
+/// Replays TextWorld traces; exit status 1 on any logic difference (facts, admissible commands,
+/// score, won, ...) or a file that cannot be read. Text differences are counted and shown.
+pub fn textworld(paths: &[PathBuf]) -> Result<ExitCode> {
+    use agir_text::conformance::{case_from, load, shipped};
+    let (mut passed, mut failed) = (0usize, 0usize);
+    let mut tally = |ok: bool| if ok { passed += 1 } else { failed += 1 };
+    if paths.is_empty() {
+        println!("replaying the traces shipped with agir (recorded from textworld 1.7.0)");
+        for (name, game, trace, probes) in shipped() {
+            tally(textworld_report(
+                name,
+                case_from(name, game, trace, Some(probes)),
+            ));
+        }
+    } else {
+        let games = expand_textworld(paths);
+        if games.is_empty() {
+            anyhow::bail!("no *.game.json files found in {paths:?}: give folders of recorded traces, X.game.json or X.trace.jsonl files");
+        }
+        for g in games {
+            match g {
+                Ok(path) => tally(textworld_report(&display(&path), load(&path))),
+                Err(line) => {
+                    println!("{line}");
+                    tally(false);
+                }
+            }
+        }
+    }
+    println!("{passed} passed, {failed} failed");
+    Ok(if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
