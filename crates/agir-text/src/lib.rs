@@ -15,7 +15,10 @@
 //! - [`text`]: descriptions, messages, Inform text substitutions;
 //! - [`policy`]: the quest's winning policy and intermediate reward;
 //! - [`play`]: [`Session`], one episode: reset, step, infos;
-//! - [`conformance`]: replay of traces recorded from TextWorld.
+//! - [`conformance`]: replay of traces recorded from TextWorld;
+//! - [`vocab`]: words to token ids, per game or shared across games;
+//! - [`env`]: [`TextEnv`], a game as an [`agir_core::Env`] (token observations, a fixed command
+//!   list, `rejected` = the game refused the command).
 //!
 //! ```
 //! use std::sync::Arc;
@@ -41,6 +44,7 @@
 
 pub mod admissible;
 pub mod conformance;
+pub mod env;
 pub mod error;
 pub mod game;
 pub mod logic;
@@ -49,10 +53,13 @@ pub mod play;
 pub mod policy;
 pub mod state;
 pub mod text;
+pub mod vocab;
 
+pub use env::{ActionSet, RewardKind, TextEnv, TextEnvConfig, TextEnvError};
 pub use error::GameError;
 pub use game::{Entity, Game, Quest};
 pub use logic::{EntityId, Fact, Ty};
 pub use parser::{ParsedCommand, Verb};
 pub use play::{Outcome, Session};
 pub use state::ActionInst;
+pub use vocab::{Vocabulary, VocabularyError};
