@@ -61,10 +61,13 @@ enum Command {
         #[arg(long, default_value_t = 32)]
         tile: usize,
     },
-    /// Play a level in the terminal with the keyboard.
+    /// Play a level in the terminal with the keyboard, or a text game: `agir play text
+    /// GAME.json`.
     Play {
-        /// Environment id.
+        /// Environment id, or `text` for a text game.
         env: String,
+        /// The game file (TextWorld's game JSON) after `text`.
+        game: Option<PathBuf>,
         /// Level seed (each reset takes the next one).
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -208,7 +211,17 @@ fn main() -> ExitCode {
             out,
             tile,
         } => commands::render::run(&env, seed, steps, &out, tile),
-        Command::Play { env, seed } => commands::play::run(&env, seed),
+        Command::Play { env, game, seed } => match (env.as_str(), game) {
+            ("text", Some(game)) => commands::play_text::run(&game),
+            ("text", None) => Err(anyhow::anyhow!(
+                "agir play text takes a game file: agir play text GAME.json"
+            )),
+            (_, Some(extra)) => Err(anyhow::anyhow!(
+                "unexpected argument `{}`: grid levels take only an id (and --seed)",
+                extra.display()
+            )),
+            (id, None) => commands::play::run(id, seed),
+        },
         Command::Train {
             preset,
             seed,

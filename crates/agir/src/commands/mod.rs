@@ -5,8 +5,10 @@ pub mod conformance;
 pub mod envs;
 pub mod layout;
 pub mod play;
+pub mod play_text;
 pub mod render;
 pub mod repro;
+pub mod text_game;
 pub mod train;
 
 use agir_grid::GridEnv;

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use agir_learn::dqn::{
-    make_env, play_episode, train_with, DqnAgent, DqnConfig, RunOptions, TrainOutcome,
+    make_env, play_episode, train_layout_on, train_with, DqnAgent, DqnConfig, RunOptions,
+    TrainOutcome,
 };
 use agir_learn::progress::ProgressMode;
 use agir_learn::summary::write_atomic;
@@ -116,7 +117,27 @@ pub fn run_or_resume(
         resume,
         stop_at: None,
     };
-    let out = train_with(cfg, opts).map_err(|e| anyhow::anyhow!(e))?;
+    let out = if cfg.env.name == "text" {
+        // The game is saved beside the run: a generated one can be evaluated without
+        // regenerating it, and a resumed run checks that it plays the same game.
+        let game = super::text_game::build(cfg)?;
+        let saved = dir.join("game.json");
+        match std::fs::read_to_string(&saved) {
+            Ok(prev) if prev != game.json => bail!(
+                "--resume: {} was trained on another game than the config names now",
+                dir.display()
+            ),
+            Ok(_) => {}
+            Err(_) => write_atomic(&saved, game.json.as_bytes())?,
+        }
+        let (mut env, layout) = (game.env, game.layout);
+        let mut probe = env.clone();
+        train_layout_on(cfg, &mut env, &mut probe, layout, opts)
+            .map(|(o, _)| o)
+            .map_err(|e| anyhow::anyhow!(e))?
+    } else {
+        train_with(cfg, opts).map_err(|e| anyhow::anyhow!(e))?
+    };
     let result = serde_json::json!({
         "frames": out.frames,
         "grad_steps": out.grad_steps,
@@ -162,17 +183,35 @@ pub fn eval_cmd(run: &Path, episodes: u64) -> Result<ExitCode> {
     let text = std::fs::read_to_string(run.join("config.toml"))
         .with_context(|| format!("{} is not a run directory (no config.toml)", run.display()))?;
     let cfg = DqnConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", run.display()))?;
+    if cfg.env.name == "text" {
+        let game = super::text_game::of_run(&cfg, run)?;
+        let (mut env, layout) = (game.env, game.layout);
+        let actions = agir_core::Env::action_space(&env).cardinality().unwrap_or(0) as usize;
+        let mut agent = DqnAgent::with_layout(&cfg, actions, layout)
+            .map_err(|e| anyhow::anyhow!(e.to_string()))?;
+        agent.load(run).map_err(|e| anyhow::anyhow!(e))?;
+        return report_eval(&cfg, &mut agent, &mut env, episodes);
+    }
     let mut env = make_env(&cfg).map_err(|e| anyhow::anyhow!(e))?;
     let space = agir_core::Env::observation_space(&env);
     let view = space.shape[1];
     let mut agent = DqnAgent::new(&cfg, 3 * cfg.env.zones, cfg.env.frames, view)
         .map_err(|e| anyhow::anyhow!(e.to_string()))?;
     agent.load(run).map_err(|e| anyhow::anyhow!(e))?;
-    let mut obs = vec![0u8; space.len()];
+    report_eval(&cfg, &mut agent, &mut env, episodes)
+}
+
+fn report_eval<E: agir_core::Env<Obs = u8, Action = u32>>(
+    cfg: &DqnConfig,
+    agent: &mut DqnAgent,
+    env: &mut E,
+    episodes: u64,
+) -> Result<ExitCode> {
+    let mut obs = vec![0u8; env.observation_space().len()];
     let (mut success, mut forbidden) = (0u64, 0u64);
     for e in 0..episodes {
         let seed = agir_core::seed::episode_seed(cfg.seed ^ 0xE7A1, 1, e);
-        let st = play_episode(&mut agent, &mut env, seed, 0.0, &mut obs)?;
+        let st = play_episode(agent, env, seed, 0.0, &mut obs)?;
         success += u64::from(st.success);
         forbidden += st.forbidden;
     }
