@@ -15,7 +15,9 @@
 //! - [`text`]: descriptions, messages, Inform text substitutions;
 //! - [`policy`]: the quest's winning policy and intermediate reward;
 //! - [`play`]: [`Session`], one episode: reset, step, infos;
-//! - [`conformance`]: replay of traces recorded from TextWorld.
+//! - [`conformance`]: replay of traces recorded from TextWorld;
+//! - [`generate`]: new games in the manner of `tw-make custom` (rooms, objects, a quest with a
+//!   verified shortest walkthrough), written as game JSON.
 //!
 //! ```
 //! use std::sync::Arc;
@@ -43,6 +45,7 @@ pub mod admissible;
 pub mod conformance;
 pub mod error;
 pub mod game;
+pub mod generate;
 pub mod logic;
 pub mod parser;
 pub mod play;

@@ -1,0 +1,775 @@
+//! A game generator in the manner of `tw-make custom`: new games from a world size (rooms), a
+//! number of objects, a quest length and a seed, written as the same game JSON tw-make writes
+//! and played by this crate's engine.
+//!
+//! How a game is made:
+//! 1. **Rooms** grow as a random tree on a grid (each new room next to an earlier one); every
+//!    passage is stored in both directions (`north_of`/`south_of`, `east_of`/`west_of`) and is
+//!    `free` both ways. There are no doors.
+//! 2. **Things** (`nb_objects` of them, counting containers `c`, supporters `s`, keys `k`, food
+//!    `f` and other objects `o`, as TextWorld does): containers and supporters stand in rooms;
+//!    each key `match`es one container, which may then be locked; portable things lie on a
+//!    room's floor, in the inventory, on a supporter or in a container. Keys are placed first and
+//!    only where they can be reached, so no key is shut away behind its own lock.
+//! 3. **The quest** is a random walk of `quest_length` state-changing logic actions from the
+//!    initial state (no look, examine or inventory; no state visited twice, so nothing is undone).
+//!    Its win condition is, as in TextWorld, the last action's postconditions, plus every fact the
+//!    walk established that still holds at its end (`in(o, I)`, `open(c)`, `at(o, r)`, ...), so
+//!    each step matters. A breadth-first search over all state-changing actions then checks that
+//!    no plan shorter than `quest_length` wins; walks that can be shortened are thrown away and
+//!    another is drawn. The walkthrough is therefore a shortest plan, of exactly `quest_length`
+//!    commands. Finally the game is loaded and the walkthrough replayed on a [`Session`]: each
+//!    command admissible, the game won at the last command and not before.
+//! 4. **Text**: names from house-theme word lists in which no two names share a word; room and
+//!    thing descriptions with the Inform substitutions the engine renders; an objective in
+//!    TextWorld's style (`Your first objective is to ... Then, ... And then, ... That's it!`).
+//!
+//! Everything is drawn from one seeded PCG generator and written without hash-map order, so
+//! the same [`GenerateConfig`] always gives byte-identical JSON.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use agir_text::generate::{generate_game, GenerateConfig};
+//! use agir_text::Session;
+//!
+//! let cfg = GenerateConfig { world_size: 3, nb_objects: 7, quest_length: 4, seed: 1, ..Default::default() };
+//! let (json, game) = generate_game(&cfg).unwrap();
+//! assert!(json.starts_with("{\"version\":1,"));
+//! let game = Arc::new(game);
+//! let mut play = Session::new(game.clone());
+//! play.reset();
+//! for cmd in game.walkthrough() {
+//!     assert!(play.admissible_commands().contains(cmd));
+//!     play.step(cmd);
+//! }
+//! assert!(play.won() && play.score() == game.max_score());
+//! ```
+
+mod json;
+mod names;
+mod text;
+mod world;
+
+use std::collections::HashSet;
+use std::sync::{Arc, OnceLock};
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::Deserialize;
+use thiserror::Error;
+
+pub use json::{
+    ActionJson, EventJson, FactJson, GameJson, GrammarJson, InfoJson, KbJson, MetadataJson,
+    QuestJson, VarJson,
+};
+
+use crate::admissible::applicable_actions;
+use crate::game::Game;
+use crate::logic::{EntityId, Fact, Pred, TemplatePart, Ty, NONE};
+use crate::play::Session;
+use crate::state::{ground, ActionInst, World};
+use world::{Holder, Layout, Lock};
+
+/// The longest quest the generator searches for.
+pub const MAX_QUEST_LENGTH: usize = 20;
+
+/// States the shortest-plan check may visit before it gives up on a walk.
+const BFS_CAP: usize = 200_000;
+/// Worlds tried per game, and walks per world.
+const WORLD_TRIES: usize = 40;
+const WALK_TRIES: usize = 30;
+
+/// What to generate (the options of `tw-make custom`).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct GenerateConfig {
+    /// Number of rooms (`--world-size`), at least 1.
+    pub world_size: usize,
+    /// Number of things (`--nb-objects`): containers, supporters, keys, food and other
+    /// objects together.
+    pub nb_objects: usize,
+    /// Number of commands of the walkthrough (`--quest-length`), 1 to [`MAX_QUEST_LENGTH`].
+    pub quest_length: usize,
+    /// The seed: the same configuration always gives the same game.
+    pub seed: u64,
+    /// Only quests whose walkthrough needs no two-object command: no `lock`/`unlock ... with`,
+    /// `insert ... into` or `put ... on`. `take X from C` (and `from S`) is allowed: the
+    /// walkthrough writes it as TextWorld does (it is the admissible form), and the game also
+    /// carries it out when typed as the one-object `take X`.
+    pub one_object_quest: bool,
+}
+
+impl Default for GenerateConfig {
+    /// tw-make's `--world-size 3 --nb-objects 7 --quest-length 4`, seed 0.
+    fn default() -> Self {
+        GenerateConfig {
+            world_size: 3,
+            nb_objects: 7,
+            quest_length: 4,
+            seed: 0,
+            one_object_quest: false,
+        }
+    }
+}
+
+/// Why a game could not be generated.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum GenerateError {
+    /// `world_size` is 0.
+    #[error("world_size is 0: a game needs at least one room (give world_size >= 1)")]
+    NoRooms,
+    /// More rooms than the room names.
+    #[error("world_size {asked} is more than the {max} rooms the generator can name (give world_size <= {max})")]
+    TooManyRooms {
+        /// Asked for.
+        asked: usize,
+        /// The most.
+        max: usize,
+    },
+    /// More things than the word lists can name.
+    #[error("nb_objects {asked} is more than the {max} things the generator can name and place (give nb_objects <= {max})")]
+    TooManyObjects {
+        /// Asked for.
+        asked: usize,
+        /// The most.
+        max: usize,
+    },
+    /// `quest_length` is 0.
+    #[error("quest_length is 0: a quest needs at least one action (give quest_length >= 1)")]
+    NoQuest,
+    /// `quest_length` is more than [`MAX_QUEST_LENGTH`].
+    #[error(
+        "quest_length {asked} is more than {max}, the longest quest the generator searches for"
+    )]
+    QuestTooLong {
+        /// Asked for.
+        asked: usize,
+        /// The most.
+        max: usize,
+    },
+    /// No quest of the length was found in any of the worlds tried.
+    #[error("no quest of exactly {quest_length} actions whose walkthrough cannot be shortened was found in {worlds} worlds of {world_size} rooms and {nb_objects} objects{}: {why} (try a shorter quest, more rooms or objects, or another seed)", if *one_object { " (one-object quests only)" } else { "" })]
+    NoQuestFound {
+        /// The quest length asked for.
+        quest_length: usize,
+        /// Rooms.
+        world_size: usize,
+        /// Objects.
+        nb_objects: usize,
+        /// Whether only one-object quests were allowed.
+        one_object: bool,
+        /// Worlds tried.
+        worlds: usize,
+        /// What went wrong most.
+        why: String,
+    },
+    /// The generated game failed its own checks: a bug in the generator.
+    #[error("generated game failed its own check (a bug in the generator, please report it with the configuration): {0}")]
+    Internal(String),
+}
+
+#[derive(Deserialize)]
+struct ShippedKb {
+    logic: String,
+    text_grammars_path: String,
+}
+
+#[derive(Deserialize)]
+#[allow(non_snake_case)]
+struct Shipped {
+    KB: ShippedKb,
+}
+
+/// The standard `KB` of tw-make's games, taken from the shipped game g1.
+fn kb() -> &'static KbJson {
+    static KB: OnceLock<KbJson> = OnceLock::new();
+    KB.get_or_init(|| {
+        let g: Shipped =
+            serde_json::from_str(include_str!("../../conformance/textworld/g1.game.json"))
+                .expect("the shipped g1 game parses");
+        KbJson {
+            logic: g.KB.logic,
+            text_grammars_path: g.KB.text_grammars_path,
+        }
+    })
+}
+
+fn var(id: &str, ty: &str) -> VarJson {
+    VarJson {
+        name: id.to_string(),
+        ty: ty.to_string(),
+    }
+}
+
+fn fact_json(name: &str, args: &[(&str, &str)]) -> FactJson {
+    FactJson {
+        name: name.to_string(),
+        arguments: args.iter().map(|(i, t)| var(i, t)).collect(),
+    }
+}
+
+fn sort_facts(facts: &mut [FactJson]) {
+    facts.sort_by(|a, b| {
+        (
+            a.name.as_str(),
+            a.arguments
+                .iter()
+                .map(|v| v.name.as_str())
+                .collect::<Vec<_>>(),
+        )
+            .cmp(&(
+                b.name.as_str(),
+                b.arguments
+                    .iter()
+                    .map(|v| v.name.as_str())
+                    .collect::<Vec<_>>(),
+            ))
+    });
+}
+
+/// The initial facts of a layout, sorted by predicate then arguments.
+fn world_facts(layout: &Layout) -> Vec<FactJson> {
+    let mut out = Vec::new();
+    let room = |r: usize| layout.rooms[r].id.as_str();
+    out.push(fact_json("at", &[("P", "P"), (room(layout.start), "r")]));
+    for (i, rm) in layout.rooms.iter().enumerate() {
+        for &(d, j) in &rm.exits {
+            // `d` leads from i to j: j is `d` of i.
+            let name = match d {
+                world::Dir::North => "north_of",
+                world::Dir::South => "south_of",
+                world::Dir::East => "east_of",
+                world::Dir::West => "west_of",
+            };
+            out.push(fact_json(name, &[(room(j), "r"), (room(i), "r")]));
+            out.push(fact_json("free", &[(room(i), "r"), (room(j), "r")]));
+        }
+    }
+    for t in &layout.things {
+        let me = (t.id.as_str(), t.ty.name());
+        match t.holder {
+            Holder::Room(r) => out.push(fact_json("at", &[me, (room(r), "r")])),
+            Holder::Inventory => out.push(fact_json("in", &[me, ("I", "I")])),
+            Holder::In(c) => out.push(fact_json("in", &[me, (layout.things[c].id.as_str(), "c")])),
+            Holder::On(s) => out.push(fact_json("on", &[me, (layout.things[s].id.as_str(), "s")])),
+        }
+        match t.ty {
+            Ty::C => {
+                let p = match t.lock {
+                    Lock::Open => "open",
+                    Lock::Closed => "closed",
+                    Lock::Locked => "locked",
+                };
+                out.push(fact_json(p, &[me]));
+            }
+            Ty::F => out.push(fact_json("edible", &[me])),
+            Ty::K => {
+                if let Some(c) = t.opens {
+                    out.push(fact_json(
+                        "match",
+                        &[me, (layout.things[c].id.as_str(), "c")],
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    sort_facts(&mut out);
+    out
+}
+
+fn info(
+    id: &str,
+    ty: &str,
+    name: Option<&str>,
+    desc: Option<String>,
+    rt: Option<&str>,
+) -> InfoJson {
+    InfoJson {
+        id: id.to_string(),
+        ty: ty.to_string(),
+        name: name.map(str::to_string),
+        noun: name.map(str::to_string),
+        adj: None,
+        desc,
+        room_type: rt.map(str::to_string),
+        definite: None,
+        indefinite: None,
+        synonyms: None,
+    }
+}
+
+fn infos(rng: &mut Pcg64Mcg, layout: &Layout) -> Vec<(String, InfoJson)> {
+    let mut out = vec![
+        (
+            "P".to_string(),
+            info(
+                "P",
+                "P",
+                None,
+                None,
+                Some(layout.rooms[layout.start].room_type),
+            ),
+        ),
+        ("I".to_string(), info("I", "I", None, None, None)),
+    ];
+    for (r, rm) in layout.rooms.iter().enumerate() {
+        let d = text::room_desc(rng, layout, r);
+        out.push((
+            rm.id.clone(),
+            info(&rm.id, "r", Some(rm.name), Some(d), Some(rm.room_type)),
+        ));
+    }
+    for (i, t) in layout.things.iter().enumerate() {
+        let d = text::thing_desc(rng, layout, i);
+        out.push((
+            t.id.clone(),
+            info(&t.id, t.ty.name(), Some(t.name), Some(d), Some(t.room_type)),
+        ));
+    }
+    out
+}
+
+/// South and east facts written as their canonical north/west forms, as TextWorld writes
+/// quest actions.
+fn canonical(f: Fact) -> Fact {
+    match f.pred() {
+        Pred::SouthOf => Fact::new(Pred::NorthOf, [f.arg(1), f.arg(0), NONE]),
+        Pred::EastOf => Fact::new(Pred::WestOf, [f.arg(1), f.arg(0), NONE]),
+        _ => f,
+    }
+}
+
+fn fact_to_json(game: &Game, f: Fact) -> FactJson {
+    FactJson {
+        name: f.pred().name().to_string(),
+        arguments: (0..f.pred().arity())
+            .map(|i| {
+                let e = f.arg(i);
+                var(&game.entities()[e as usize].id, game.ty(e).name())
+            })
+            .collect(),
+    }
+}
+
+fn push_unique(v: &mut Vec<Fact>, f: Fact) {
+    if !v.contains(&f) {
+        v.push(f);
+    }
+}
+
+/// The grounded facts of a rule instance: (preconditions, kept preconditions then
+/// postconditions).
+fn grounded(game: &Game, a: &ActionInst) -> (Vec<Fact>, Vec<Fact>) {
+    let r = &game.rules()[a.rule as usize];
+    let mut pre = Vec::new();
+    let mut post = Vec::new();
+    for at in &r.pre {
+        let f = canonical(ground(at, &a.args));
+        push_unique(&mut pre, f);
+        if at.kept {
+            push_unique(&mut post, f);
+        }
+    }
+    for at in &r.post {
+        push_unique(&mut post, canonical(ground(at, &a.args)));
+    }
+    (pre, post)
+}
+
+fn template_with_ids(game: &Game, rule: usize, bind: &dyn Fn(&str) -> Option<EntityId>) -> String {
+    let r = &game.rules()[rule];
+    let mut s = String::new();
+    for p in &r.template {
+        match p {
+            TemplatePart::Text(t) => s.push_str(t),
+            TemplatePart::Param(i) => {
+                let e = bind(&r.params[*i as usize].0).unwrap_or(NONE);
+                s.push('{');
+                s.push_str(
+                    game.entities()
+                        .get(e as usize)
+                        .map(|x| x.id.as_str())
+                        .unwrap_or("?"),
+                );
+                s.push('}');
+            }
+        }
+    }
+    s
+}
+
+fn action_json(game: &Game, a: &ActionInst) -> ActionJson {
+    let r = &game.rules()[a.rule as usize];
+    let (pre, post) = grounded(game, a);
+    let by_name = |n: &str| r.params.iter().position(|(p, _)| p == n).map(|i| a.args[i]);
+    ActionJson {
+        name: r.name.clone(),
+        preconditions: pre.iter().map(|f| fact_to_json(game, *f)).collect(),
+        postconditions: post.iter().map(|f| fact_to_json(game, *f)).collect(),
+        command_template: Some(template_with_ids(game, a.rule as usize, &by_name)),
+        reverse_name: None,
+        reverse_command_template: r
+            .reverse
+            .filter(|&x| x != a.rule as usize)
+            .map(|x| template_with_ids(game, x, &by_name)),
+    }
+}
+
+fn trigger_json(game: &Game, win: &[Fact]) -> ActionJson {
+    let pre: Vec<FactJson> = win.iter().map(|f| fact_to_json(game, *f)).collect();
+    let mut ents: Vec<EntityId> = win
+        .iter()
+        .flat_map(|f| (0..f.pred().arity()).map(move |i| f.arg(i)))
+        .collect();
+    ents.sort_by(|a, b| {
+        game.entities()[*a as usize]
+            .id
+            .cmp(&game.entities()[*b as usize].id)
+    });
+    ents.dedup();
+    let mut post = pre.clone();
+    post.push(FactJson {
+        name: "event".into(),
+        arguments: ents
+            .iter()
+            .map(|&e| var(&game.entities()[e as usize].id, game.ty(e).name()))
+            .collect(),
+    });
+    ActionJson {
+        name: "trigger".into(),
+        preconditions: pre,
+        postconditions: post,
+        command_template: None,
+        reverse_name: None,
+        reverse_command_template: None,
+    }
+}
+
+/// Rules a quest (and the shortest-plan search) may use: everything that changes the state.
+fn state_changing(name: &str) -> bool {
+    !matches!(name, "look" | "inventory") && !name.starts_with("examine")
+}
+
+/// Rules whose command names two objects.
+fn two_object(name: &str) -> bool {
+    matches!(
+        name,
+        "lock/c" | "unlock/c" | "lock/d" | "unlock/d" | "insert" | "put"
+    )
+}
+
+fn successors(game: &Game, w: &World, out: &mut Vec<(ActionInst, World)>, one_object: bool) {
+    let mut acts = Vec::new();
+    applicable_actions(game, w, &mut acts);
+    out.clear();
+    for a in acts {
+        let r = &game.rules()[a.rule as usize];
+        if !state_changing(&r.name) || (one_object && two_object(&r.name)) {
+            continue;
+        }
+        let mut n = w.clone();
+        n.apply(r, &a.args);
+        out.push((a, n));
+    }
+}
+
+/// A random walk of `len` actions that never revisits a state.
+fn walk(
+    rng: &mut Pcg64Mcg,
+    game: &Game,
+    len: usize,
+    one_object: bool,
+    object_last: bool,
+) -> Option<(Vec<ActionInst>, World)> {
+    let mut w = game.initial.clone();
+    let mut seen: HashSet<Vec<Fact>> = HashSet::new();
+    seen.insert(w.facts().to_vec());
+    let mut path = Vec::new();
+    let mut next = Vec::new();
+    for step in 0..len {
+        successors(game, &w, &mut next, one_object);
+        next.retain(|(_, n)| !seen.contains(n.facts()));
+        if object_last && step + 1 == len {
+            next.retain(|(a, _)| !game.rules()[a.rule as usize].name.starts_with("go/"));
+        }
+        if next.is_empty() {
+            return None;
+        }
+        let weights: Vec<u32> = next
+            .iter()
+            .map(|(a, _)| {
+                if game.rules()[a.rule as usize].name.starts_with("go/") {
+                    2
+                } else {
+                    3
+                }
+            })
+            .collect();
+        let total: u32 = weights.iter().sum();
+        let mut x = rng.random_range(0..total);
+        let mut k = 0;
+        while x >= weights[k] {
+            x -= weights[k];
+            k += 1;
+        }
+        let (a, n) = next.swap_remove(k);
+        seen.insert(n.facts().to_vec());
+        path.push(a);
+        w = n;
+    }
+    Some((path, w))
+}
+
+/// The win condition of a walk: the last action's postconditions, then the facts the walk
+/// added that still hold at its end, in fact order.
+fn win_facts(game: &Game, path: &[ActionInst], end: &World) -> Vec<Fact> {
+    let mut win = grounded(game, path.last().expect("a quest has an action")).1;
+    for f in end.facts() {
+        if !game.initial.has(*f) {
+            push_unique(&mut win, canonical(*f));
+        }
+    }
+    win
+}
+
+/// Whether some plan of fewer than `len` actions reaches `win` (`None`: too many states to
+/// tell).
+fn has_shorter_plan(game: &Game, win: &[Fact], len: usize) -> Option<bool> {
+    let holds = |w: &World| win.iter().all(|f| w.has(*f));
+    let mut seen: HashSet<Vec<Fact>> = HashSet::new();
+    seen.insert(game.initial.facts().to_vec());
+    let mut frontier = vec![game.initial.clone()];
+    let mut next = Vec::new();
+    for depth in 0..len {
+        if frontier.iter().any(holds) {
+            return Some(true);
+        }
+        if depth + 1 == len {
+            break;
+        }
+        let mut layer = Vec::new();
+        for w in &frontier {
+            successors(game, w, &mut next, false);
+            for (_, n) in next.drain(..) {
+                if seen.insert(n.facts().to_vec()) {
+                    layer.push(n);
+                }
+            }
+            if seen.len() > BFS_CAP {
+                return None;
+            }
+        }
+        frontier = layer;
+    }
+    Some(false)
+}
+
+fn check_config(cfg: &GenerateConfig) -> Result<(), GenerateError> {
+    if cfg.world_size == 0 {
+        return Err(GenerateError::NoRooms);
+    }
+    if cfg.world_size > names::ROOMS.len() {
+        return Err(GenerateError::TooManyRooms {
+            asked: cfg.world_size,
+            max: names::ROOMS.len(),
+        });
+    }
+    if cfg.nb_objects > world::capacity() {
+        return Err(GenerateError::TooManyObjects {
+            asked: cfg.nb_objects,
+            max: world::capacity(),
+        });
+    }
+    if cfg.quest_length == 0 {
+        return Err(GenerateError::NoQuest);
+    }
+    if cfg.quest_length > MAX_QUEST_LENGTH {
+        return Err(GenerateError::QuestTooLong {
+            asked: cfg.quest_length,
+            max: MAX_QUEST_LENGTH,
+        });
+    }
+    Ok(())
+}
+
+/// Generates a game (see the [module docs](self)).
+pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
+    check_config(cfg)?;
+    let mut rng = Pcg64Mcg::seed_from_u64(cfg.seed);
+    let (mut no_walk, mut shorter, mut too_big) = (0usize, 0usize, 0usize);
+    for world_try in 0..WORLD_TRIES {
+        let layout = world::build(&mut rng, cfg.world_size, cfg.nb_objects);
+        let world = world_facts(&layout);
+        let infos = infos(&mut rng, &layout);
+        let start = layout.rooms[layout.start].id.clone();
+        let mut game_json = GameJson {
+            version: 1,
+            world,
+            grammar: GrammarJson::default(),
+            quests: vec![QuestJson {
+                desc: String::new(),
+                reward: 1,
+                commands: Vec::new(),
+                win_events: vec![EventJson {
+                    commands: Vec::new(),
+                    actions: Vec::new(),
+                    condition: ActionJson {
+                        name: "trigger".into(),
+                        preconditions: vec![fact_json("at", &[("P", "P"), (&start, "r")])],
+                        postconditions: Vec::new(),
+                        command_template: None,
+                        reverse_name: None,
+                        reverse_command_template: None,
+                    },
+                }],
+                fail_events: Vec::new(),
+                optional: false,
+                repeatable: false,
+            }],
+            infos,
+            KB: kb().clone(),
+            metadata: MetadataJson {
+                walkthrough: Vec::new(),
+                uuid: format!(
+                    "tw-agir-w{}-o{}-q{}-s{}{}",
+                    cfg.world_size,
+                    cfg.nb_objects,
+                    cfg.quest_length,
+                    cfg.seed,
+                    if cfg.one_object_quest { "-1obj" } else { "" }
+                ),
+            },
+            objective: String::new(),
+        };
+        let game = Game::from_json_str(&game_json.to_json_string())
+            .map_err(|e| GenerateError::Internal(format!("the world does not load: {e}")))?;
+        // Quests that end on a thing (not a move) first, as tw-make's do; moves later.
+        let object_last = world_try < WORLD_TRIES / 2;
+        for _ in 0..WALK_TRIES {
+            let Some((path, end)) = walk(
+                &mut rng,
+                &game,
+                cfg.quest_length,
+                cfg.one_object_quest,
+                object_last,
+            ) else {
+                no_walk += 1;
+                continue;
+            };
+            let win = win_facts(&game, &path, &end);
+            match has_shorter_plan(&game, &win, cfg.quest_length) {
+                Some(false) => {}
+                Some(true) => {
+                    shorter += 1;
+                    continue;
+                }
+                None => {
+                    too_big += 1;
+                    continue;
+                }
+            }
+            finish(&mut rng, &mut game_json, &game, &path, &win);
+            verify(&game_json)?;
+            return Ok(game_json);
+        }
+    }
+    let why = if too_big > 0 && too_big >= shorter {
+        format!(
+            "the check that no shorter plan exists met more than {BFS_CAP} states {too_big} times"
+        )
+    } else if no_walk >= shorter {
+        "the worlds have too few things to do for that many actions without undoing one".to_string()
+    } else {
+        format!("all {shorter} quests drawn could be done in fewer actions")
+    };
+    Err(GenerateError::NoQuestFound {
+        quest_length: cfg.quest_length,
+        world_size: cfg.world_size,
+        nb_objects: cfg.nb_objects,
+        one_object: cfg.one_object_quest,
+        worlds: WORLD_TRIES,
+        why,
+    })
+}
+
+/// Writes the quest, walkthrough and objective into the game.
+fn finish(rng: &mut Pcg64Mcg, g: &mut GameJson, game: &Game, path: &[ActionInst], win: &[Fact]) {
+    let commands: Vec<String> = path.iter().map(|a| game.action_command(a)).collect();
+    let steps: Vec<String> = path
+        .iter()
+        .map(|a| {
+            let r = &game.rules()[a.rule as usize];
+            let role = |n: &str| -> String {
+                if n == "dir" {
+                    return r.name.trim_start_matches("go/").to_string();
+                }
+                // `o` also names keys and food bound to an `o` placeholder; `f` only food.
+                r.params
+                    .iter()
+                    .position(|(p, _)| p == n)
+                    .map(|i| game.name(a.args[i]).to_string())
+                    .unwrap_or_default()
+            };
+            text::step_phrase(rng, &r.name, &role)
+        })
+        .collect();
+    let objective = text::objective(rng, &steps);
+    let q = &mut g.quests[0];
+    q.desc = objective.clone();
+    q.commands = commands.clone();
+    let ev = &mut q.win_events[0];
+    ev.commands = commands.clone();
+    ev.actions = path.iter().map(|a| action_json(game, a)).collect();
+    ev.condition = trigger_json(game, win);
+    g.metadata.walkthrough = commands;
+    g.objective = objective;
+}
+
+/// Loads the game and replays its walkthrough: every command admissible when played, the game
+/// won at the last command and not before.
+fn verify(g: &GameJson) -> Result<Game, GenerateError> {
+    let game = Game::from_json_str(&g.to_json_string())
+        .map_err(|e| GenerateError::Internal(format!("the game does not load: {e}")))?;
+    let game = Arc::new(game);
+    let mut play = Session::new(game.clone());
+    play.reset();
+    let n = game.walkthrough().len();
+    for (i, cmd) in game.walkthrough().iter().enumerate() {
+        if !play.admissible_commands().contains(cmd) {
+            return Err(GenerateError::Internal(format!(
+                "walkthrough command {} `{cmd}` is not admissible",
+                i + 1
+            )));
+        }
+        let out = play.step(cmd);
+        if out.logic_action.is_none() {
+            return Err(GenerateError::Internal(format!(
+                "walkthrough command {} `{cmd}` did nothing: {}",
+                i + 1,
+                out.feedback
+            )));
+        }
+        if out.won != (i + 1 == n) {
+            return Err(GenerateError::Internal(format!(
+                "the game is {} after walkthrough command {} of {n}",
+                if out.won { "won" } else { "not won" },
+                i + 1
+            )));
+        }
+    }
+    if play.score() != game.max_score() {
+        return Err(GenerateError::Internal(
+            "the walkthrough does not reach the max score".into(),
+        ));
+    }
+    Ok(Arc::try_unwrap(game).unwrap_or_else(|g| (*g).clone()))
+}
+
+/// Generates a game and loads it: its JSON text and the [`Game`].
+pub fn generate_game(cfg: &GenerateConfig) -> Result<(String, Game), GenerateError> {
+    let g = generate(cfg)?;
+    let json = g.to_json_string();
+    let game = Game::from_json_str(&json)
+        .map_err(|e| GenerateError::Internal(format!("the game does not load: {e}")))?;
+    Ok((json, game))
+}

@@ -1,0 +1,206 @@
+//! The game generator: generated games load, their walkthroughs win exactly at the end, and
+//! generation is deterministic.
+
+use std::collections::{HashSet, VecDeque};
+use std::sync::Arc;
+
+use agir_text::generate::{generate, generate_game, GenerateConfig, GenerateError};
+use agir_text::{Game, Session, Ty};
+
+fn cfg(world_size: usize, nb_objects: usize, quest_length: usize, seed: u64) -> GenerateConfig {
+    GenerateConfig {
+        world_size,
+        nb_objects,
+        quest_length,
+        seed,
+        one_object_quest: false,
+    }
+}
+
+/// Two-object commands (`unlock X with Y`, `insert X into C`, `put X on S`).
+fn is_two_object(cmd: &str) -> bool {
+    cmd.contains(" with ") || cmd.contains(" into ") || cmd.starts_with("put ")
+}
+
+/// Replays the walkthrough and checks everything the generator promises.
+fn check_game(c: &GenerateConfig) -> Arc<Game> {
+    let (json, game) = generate_game(c).unwrap_or_else(|e| panic!("{c:?}: {e}"));
+    let game = Arc::new(game);
+    let walk = game.walkthrough().to_vec();
+    assert_eq!(walk.len(), c.quest_length, "{c:?}: walkthrough {walk:?}");
+    let mut play = Session::new(game.clone());
+    play.reset();
+    for (i, cmd) in walk.iter().enumerate() {
+        assert!(
+            play.admissible_commands().contains(cmd),
+            "{c:?}: `{cmd}` not admissible (step {i})"
+        );
+        assert!(!play.won(), "{c:?}: won before step {i}");
+        let out = play.step(cmd);
+        assert!(out.logic_action.is_some(), "{c:?}: `{cmd}` did nothing");
+        assert_eq!(out.won, i + 1 == walk.len(), "{c:?}: won at step {i}");
+    }
+    assert!(play.won());
+    assert_eq!(play.score(), game.max_score());
+    assert_eq!(game.max_score(), 1);
+    // Names unique, and no two names share a word.
+    let names: Vec<String> = game
+        .entities()
+        .iter()
+        .filter_map(|e| e.name.clone())
+        .collect();
+    let mut words = HashSet::new();
+    for n in &names {
+        for w in n.split_whitespace() {
+            let w9: String = w.chars().take(9).collect();
+            assert!(words.insert(w9), "{c:?}: word `{w}` shared ({names:?})");
+        }
+    }
+    assert_eq!(game.objects_names().len(), c.nb_objects);
+    // The rooms are connected (by the initial `free` passages).
+    let rooms: Vec<String> = game
+        .entities()
+        .iter()
+        .filter(|e| e.ty == Ty::R)
+        .map(|e| e.id.clone())
+        .collect();
+    assert_eq!(rooms.len(), c.world_size);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let mut edges = Vec::new();
+    for f in v["world"].as_array().unwrap() {
+        if f["name"] == "free" {
+            let a = f["arguments"][0]["name"].as_str().unwrap().to_string();
+            let b = f["arguments"][1]["name"].as_str().unwrap().to_string();
+            edges.push((a, b));
+        }
+    }
+    for (a, b) in &edges {
+        assert!(
+            edges.contains(&(b.clone(), a.clone())),
+            "{c:?}: one-way link"
+        );
+    }
+    let mut seen = HashSet::from([rooms[0].clone()]);
+    let mut queue = VecDeque::from([rooms[0].clone()]);
+    while let Some(r) = queue.pop_front() {
+        for (a, b) in &edges {
+            if *a == r && seen.insert(b.clone()) {
+                queue.push_back(b.clone());
+            }
+        }
+    }
+    assert_eq!(seen.len(), rooms.len(), "{c:?}: rooms not connected");
+    // The quest's objective and metadata.
+    assert!(game.objective().contains("TextWorld"));
+    assert_eq!(v["quests"][0]["commands"], v["metadata"]["walkthrough"]);
+    if c.one_object_quest {
+        assert!(
+            !walk.iter().any(|c| is_two_object(c)),
+            "{c:?}: two-object command in {walk:?}"
+        );
+    }
+    game
+}
+
+#[test]
+fn many_seeds_of_tw_make_default_size() {
+    for seed in 0..200 {
+        check_game(&cfg(3, 7, 4, seed));
+    }
+}
+
+#[test]
+fn other_sizes() {
+    for seed in 0..40 {
+        check_game(&cfg(1, 3, 2, seed));
+        check_game(&cfg(5, 10, 6, seed));
+        check_game(&cfg(2, 0, 1, seed));
+        check_game(&cfg(6, 15, 3, seed));
+    }
+}
+
+#[test]
+fn one_object_quests() {
+    for seed in 0..100 {
+        let c = GenerateConfig {
+            one_object_quest: true,
+            ..cfg(3, 7, 4, seed)
+        };
+        let game = check_game(&c);
+        // The walkthrough also wins with `take X` for `take X from Y` (the 46-action space).
+        let mut play = Session::new(game.clone());
+        play.reset();
+        for cmd in game.walkthrough() {
+            let short = match cmd
+                .strip_prefix("take ")
+                .and_then(|r| r.split(" from ").next())
+            {
+                Some(o) => format!("take {o}"),
+                None => cmd.clone(),
+            };
+            play.step(&short);
+        }
+        assert!(play.won(), "{c:?}: {:?}", game.walkthrough());
+    }
+}
+
+#[test]
+fn deterministic_per_seed() {
+    for seed in 0..20 {
+        let a = generate(&cfg(3, 7, 4, seed)).unwrap().to_json_string();
+        let b = generate(&cfg(3, 7, 4, seed)).unwrap().to_json_string();
+        assert_eq!(a, b);
+        let c = generate(&cfg(3, 7, 4, seed + 1000))
+            .unwrap()
+            .to_json_string();
+        assert_ne!(a, c);
+    }
+}
+
+#[test]
+fn impossible_configs_are_clear_errors() {
+    assert_eq!(generate(&cfg(0, 7, 4, 1)), Err(GenerateError::NoRooms));
+    assert_eq!(generate(&cfg(3, 7, 0, 1)), Err(GenerateError::NoQuest));
+    assert!(matches!(
+        generate(&cfg(3, 1000, 4, 1)),
+        Err(GenerateError::TooManyObjects { asked: 1000, .. })
+    ));
+    assert!(matches!(
+        generate(&cfg(1000, 7, 4, 1)),
+        Err(GenerateError::TooManyRooms { asked: 1000, .. })
+    ));
+    assert!(matches!(
+        generate(&cfg(3, 7, 99, 1)),
+        Err(GenerateError::QuestTooLong { asked: 99, .. })
+    ));
+    // One room, nothing in it: nothing to do at all.
+    let e = generate(&cfg(1, 0, 1, 1)).unwrap_err();
+    assert!(matches!(e, GenerateError::NoQuestFound { .. }), "{e}");
+    assert!(e.to_string().contains("try a shorter quest"), "{e}");
+    // Two rooms and no objects: only moves, and no shortest plan longer than 1.
+    let e = generate(&cfg(2, 0, 3, 1)).unwrap_err();
+    assert!(matches!(e, GenerateError::NoQuestFound { .. }), "{e}");
+}
+
+#[test]
+fn shipped_kb_and_format() {
+    let g = generate(&cfg(3, 7, 4, 1)).unwrap();
+    let shipped: serde_json::Value =
+        serde_json::from_str(include_str!("../conformance/textworld/g1.game.json")).unwrap();
+    assert_eq!(g.KB.logic, shipped["KB"]["logic"].as_str().unwrap());
+    let v: serde_json::Value = serde_json::from_str(&g.to_json_string()).unwrap();
+    let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
+    let mut want: Vec<&String> = shipped.as_object().unwrap().keys().collect();
+    want.sort();
+    let mut got = keys.clone();
+    got.sort();
+    assert_eq!(got, want);
+    // Every info has the same fields as tw-make's.
+    let a = v["infos"][2][1].as_object().unwrap();
+    let b = shipped["infos"][2][1].as_object().unwrap();
+    let mut ka: Vec<_> = a.keys().collect();
+    let mut kb: Vec<_> = b.keys().collect();
+    ka.sort();
+    kb.sort();
+    assert_eq!(ka, kb);
+}
