@@ -204,3 +204,22 @@ fn shipped_kb_and_format() {
     kb.sort();
     assert_eq!(ka, kb);
 }
+
+/// `cargo test -p agir-text --test generate show_example -- --ignored --nocapture` prints a
+/// generated game being played.
+#[test]
+#[ignore]
+fn show_example() {
+    let seed = std::env::var("SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let (json, game) = generate_game(&cfg(3, 7, 4, seed)).unwrap();
+    let game = Arc::new(game);
+    println!("{json}\n");
+    let mut play = Session::new(game.clone());
+    println!("{}\n", play.reset());
+    for cmd in game.walkthrough() {
+        println!("> {cmd}\n{}\n", play.step(cmd).feedback);
+    }
+}

@@ -148,3 +148,34 @@ pub(crate) const OBJECTS: &[&str] = &[
     "wallet",
     "paintbrush",
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_two_names_share_a_word() {
+        let all: Vec<&str> = ROOMS
+            .iter()
+            .map(|r| r.0)
+            .chain(CONTAINERS.iter().copied())
+            .chain(SUPPORTERS.iter().copied())
+            .chain(KEYS.iter().copied())
+            .chain(FOODS.iter().copied())
+            .chain(OBJECTS.iter().copied())
+            .collect();
+        let mut words: Vec<String> = Vec::new();
+        for n in &all {
+            for w in n.split_whitespace() {
+                let w9: String = w.to_lowercase().chars().take(9).collect();
+                assert!(!words.contains(&w9), "`{w}` of `{n}` is used twice");
+                assert!(
+                    !["north", "south", "east", "west", "from", "with", "into", "on", "all", "it"]
+                        .contains(&w),
+                    "`{w}` is a parser word"
+                );
+                words.push(w9);
+            }
+        }
+    }
+}
