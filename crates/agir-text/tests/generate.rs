@@ -14,6 +14,7 @@ fn cfg(world_size: usize, nb_objects: usize, quest_length: usize, seed: u64) -> 
         quest_length,
         seed,
         one_object_quest: false,
+        doors: false,
     }
 }
 
@@ -56,8 +57,10 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
             assert!(words.insert(w9), "{c:?}: word `{w}` shared ({names:?})");
         }
     }
-    assert_eq!(game.objects_names().len(), c.nb_objects);
-    // The rooms are connected (by the initial `free` passages).
+    let n_doors = game.entities().iter().filter(|e| e.ty == Ty::D).count();
+    assert!(c.doors || n_doors == 0);
+    assert_eq!(game.objects_names().len(), c.nb_objects + n_doors);
+    // The rooms are connected (by passages: `free`, or a door's `link`).
     let rooms: Vec<String> = game
         .entities()
         .iter()
@@ -68,10 +71,12 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     let mut edges = Vec::new();
     for f in v["world"].as_array().unwrap() {
+        let arg = |i: usize| f["arguments"][i]["name"].as_str().unwrap().to_string();
         if f["name"] == "free" {
-            let a = f["arguments"][0]["name"].as_str().unwrap().to_string();
-            let b = f["arguments"][1]["name"].as_str().unwrap().to_string();
-            edges.push((a, b));
+            edges.push((arg(0), arg(1)));
+        }
+        if f["name"] == "link" {
+            edges.push((arg(0), arg(2)));
         }
     }
     for (a, b) in &edges {
@@ -145,6 +150,34 @@ fn one_object_quests() {
 }
 
 #[test]
+fn doors() {
+    let (mut with_doors, mut door_steps, mut locked_doors) = (0, 0, 0);
+    for seed in 0..150 {
+        let c = GenerateConfig {
+            doors: true,
+            ..cfg(4, 7, 4, seed)
+        };
+        let game = check_game(&c);
+        let json = generate(&c).unwrap().to_json_string();
+        if game.entities().iter().any(|e| e.ty == Ty::D) {
+            with_doors += 1;
+        }
+        if json.contains("\"name\":\"locked\",\"arguments\":[{\"name\":\"d_") {
+            locked_doors += 1;
+        }
+        if game.quest().actions.iter().any(|a| {
+            let r = &game.rules()[a.rule as usize].name;
+            r.ends_with("/d")
+        }) {
+            door_steps += 1;
+        }
+    }
+    assert!(with_doors > 50, "{with_doors} games with doors");
+    assert!(locked_doors > 5, "{locked_doors} games with a locked door");
+    assert!(door_steps > 10, "{door_steps} quests through doors");
+}
+
+#[test]
 fn deterministic_per_seed() {
     for seed in 0..20 {
         let a = generate(&cfg(3, 7, 4, seed)).unwrap().to_json_string();
@@ -214,7 +247,12 @@ fn show_example() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    let (json, game) = generate_game(&cfg(3, 7, 4, seed)).unwrap();
+    let doors = std::env::var("DOORS").is_ok();
+    let (json, game) = generate_game(&GenerateConfig {
+        doors,
+        ..cfg(3, 7, 4, seed)
+    })
+    .unwrap();
     let game = Arc::new(game);
     println!("{json}\n");
     let mut play = Session::new(game.clone());

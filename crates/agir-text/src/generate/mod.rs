@@ -5,7 +5,8 @@
 //! How a game is made:
 //! 1. **Rooms** grow as a random tree on a grid (each new room next to an earlier one); every
 //!    passage is stored in both directions (`north_of`/`south_of`, `east_of`/`west_of`) and is
-//!    `free` both ways. There are no doors.
+//!    `free` both ways, unless [`GenerateConfig::doors`] puts a door on it (`link` facts both
+//!    ways; `free` only while the door is open).
 //! 2. **Things** (`nb_objects` of them, counting containers `c`, supporters `s`, keys `k`, food
 //!    `f` and other objects `o`, as TextWorld does): containers and supporters stand in rooms;
 //!    each key `match`es one container, which may then be locked; portable things lie on a
@@ -96,6 +97,10 @@ pub struct GenerateConfig {
     /// walkthrough writes it as TextWorld does (it is the admissible form), and the game also
     /// carries it out when typed as the one-object `take X`.
     pub one_object_quest: bool,
+    /// Put doors on some passages (about 2 in 5), open, closed or locked, whose keys count
+    /// among `nb_objects`; the doors themselves come on top of `nb_objects`. Off by default,
+    /// like the games g1-g3, which have none.
+    pub doors: bool,
 }
 
 impl Default for GenerateConfig {
@@ -107,6 +112,7 @@ impl Default for GenerateConfig {
             quest_length: 4,
             seed: 0,
             one_object_quest: false,
+            doors: false,
         }
     }
 }
@@ -232,7 +238,7 @@ fn world_facts(layout: &Layout) -> Vec<FactJson> {
     let room = |r: usize| layout.rooms[r].id.as_str();
     out.push(fact_json("at", &[("P", "P"), (room(layout.start), "r")]));
     for (i, rm) in layout.rooms.iter().enumerate() {
-        for &(d, j) in &rm.exits {
+        for &(d, j, door) in &rm.exits {
             // `d` leads from i to j: j is `d` of i.
             let name = match d {
                 world::Dir::North => "north_of",
@@ -241,7 +247,17 @@ fn world_facts(layout: &Layout) -> Vec<FactJson> {
                 world::Dir::West => "west_of",
             };
             out.push(fact_json(name, &[(room(j), "r"), (room(i), "r")]));
-            out.push(fact_json("free", &[(room(i), "r"), (room(j), "r")]));
+            match door {
+                Some(k) if layout.things[k].lock != Lock::Open => {}
+                _ => out.push(fact_json("free", &[(room(i), "r"), (room(j), "r")])),
+            }
+            if let Some(k) = door {
+                let d = layout.things[k].id.as_str();
+                out.push(fact_json(
+                    "link",
+                    &[(room(i), "r"), (d, "d"), (room(j), "r")],
+                ));
+            }
         }
     }
     for t in &layout.things {
@@ -251,9 +267,10 @@ fn world_facts(layout: &Layout) -> Vec<FactJson> {
             Holder::Inventory => out.push(fact_json("in", &[me, ("I", "I")])),
             Holder::In(c) => out.push(fact_json("in", &[me, (layout.things[c].id.as_str(), "c")])),
             Holder::On(s) => out.push(fact_json("on", &[me, (layout.things[s].id.as_str(), "s")])),
+            Holder::Between(..) => {}
         }
         match t.ty {
-            Ty::C => {
+            Ty::C | Ty::D => {
                 let p = match t.lock {
                     Lock::Open => "open",
                     Lock::Closed => "closed",
@@ -598,7 +615,7 @@ pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
     let mut rng = Pcg64Mcg::seed_from_u64(cfg.seed);
     let (mut no_walk, mut shorter, mut too_big) = (0usize, 0usize, 0usize);
     for world_try in 0..WORLD_TRIES {
-        let layout = world::build(&mut rng, cfg.world_size, cfg.nb_objects);
+        let layout = world::build(&mut rng, cfg.world_size, cfg.nb_objects, cfg.doors);
         let world = world_facts(&layout);
         let infos = infos(&mut rng, &layout);
         let start = layout.rooms[layout.start].id.clone();
@@ -631,12 +648,13 @@ pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
             metadata: MetadataJson {
                 walkthrough: Vec::new(),
                 uuid: format!(
-                    "tw-agir-w{}-o{}-q{}-s{}{}",
+                    "tw-agir-w{}-o{}-q{}-s{}{}{}",
                     cfg.world_size,
                     cfg.nb_objects,
                     cfg.quest_length,
                     cfg.seed,
-                    if cfg.one_object_quest { "-1obj" } else { "" }
+                    if cfg.one_object_quest { "-1obj" } else { "" },
+                    if cfg.doors { "-doors" } else { "" }
                 ),
             },
             objective: String::new(),

@@ -36,6 +36,11 @@ pub(crate) const ROOMS: &[(&str, &str)] = &[
     ("chapel", "rest"),
 ];
 
+/// Doors.
+pub(crate) const DOORS: &[&str] = &[
+    "door", "gate", "hatch", "portal", "trapdoor", "grate", "shutter", "wicket", "doorway",
+];
+
 /// Containers.
 pub(crate) const CONTAINERS: &[&str] = &[
     "chest",
@@ -158,6 +163,7 @@ mod tests {
         let all: Vec<&str> = ROOMS
             .iter()
             .map(|r| r.0)
+            .chain(DOORS.iter().copied())
             .chain(CONTAINERS.iter().copied())
             .chain(SUPPORTERS.iter().copied())
             .chain(KEYS.iter().copied())

@@ -110,8 +110,8 @@ pub(crate) fn room_desc(rng: &mut Pcg64Mcg, layout: &Layout, r: usize) -> String
     let exits: Vec<String> = room
         .exits
         .iter()
-        .map(|(d, _)| {
-            let t = one(
+        .map(|(d, _, door)| match door {
+            None => one(
                 rng,
                 &[
                     "There is an unblocked exit to the {d}.",
@@ -119,8 +119,25 @@ pub(crate) fn room_desc(rng: &mut Pcg64Mcg, layout: &Layout, r: usize) -> String
                     "There is an exit to the {d}. Don't worry, it is unguarded.",
                     "You don't like doors? Why not try going {d}, that entranceway is unblocked.",
                 ],
-            );
-            t.replace("{d}", d.word())
+            )
+            .replace("{d}", d.word()),
+            Some(k) => {
+                let t = &layout.things[*k];
+                let state = format!(
+                    "[if {id} is locked]a locked[else if {id} is open]an open[otherwise]a closed[end if]",
+                    id = t.id
+                );
+                one(
+                    rng,
+                    &[
+                        "There is {s} {n} leading {d}.",
+                        "You need an exit? There is {s} {n} to the {d}.",
+                    ],
+                )
+                .replace("{s}", &state)
+                .replace("{n}", t.name)
+                .replace("{d}", d.word())
+            }
         })
         .collect();
     s.push_str(&exits.join(" "));
@@ -220,6 +237,13 @@ pub(crate) fn step_phrase(rng: &mut Pcg64Mcg, rule: &str, role: &dyn Fn(&str) ->
             "make absolutely sure that the {c} is unlocked with the {k}",
         ],
         "lock/c" => &["lock the {c} with the {k}", "make sure the {c} is locked"],
+        "open/d" => &["open the {d}", "make sure that the {d} is open"],
+        "close/d" => &["close the {d}", "shut the {d}"],
+        "unlock/d" => &[
+            "unlock the {d} with the {k}",
+            "use the {k} to unlock the {d}",
+        ],
+        "lock/d" => &["lock the {d} with the {k}"],
         "take" => &[
             "pick up the {o}",
             "take the {o} from the floor of the {r}",
@@ -245,7 +269,7 @@ pub(crate) fn step_phrase(rng: &mut Pcg64Mcg, rule: &str, role: &dyn Fn(&str) ->
         _ => &["do what needs doing"],
     };
     let mut s = one(rng, opts).to_string();
-    for r in ["dir", "c", "k", "o", "s", "f", "r"] {
+    for r in ["dir", "c", "d", "k", "o", "s", "f", "r"] {
         let key = format!("{{{r}}}");
         if s.contains(&key) {
             s = s.replace(&key, &role(r));

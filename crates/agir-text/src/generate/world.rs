@@ -54,8 +54,8 @@ pub(crate) struct Room {
     pub name: &'static str,
     pub room_type: &'static str,
     pub pos: (i32, i32),
-    /// Exits: direction and room index.
-    pub exits: Vec<(Dir, usize)>,
+    /// Exits: direction, room index, and the door on the way (a thing index), if any.
+    pub exits: Vec<(Dir, usize, Option<usize>)>,
 }
 
 /// Where a thing is.
@@ -67,6 +67,8 @@ pub(crate) enum Holder {
     In(usize),
     /// On the supporter with this thing index.
     On(usize),
+    /// A door between these two rooms.
+    Between(usize, usize),
 }
 
 /// Open, closed or locked (containers).
@@ -85,9 +87,9 @@ pub(crate) struct Thing {
     pub name: &'static str,
     pub room_type: &'static str,
     pub holder: Holder,
-    /// For containers.
+    /// For containers and doors.
     pub lock: Lock,
-    /// For keys: the container (thing index) it opens.
+    /// For keys: the container or door (thing index) it opens.
     pub opens: Option<usize>,
 }
 
@@ -127,7 +129,7 @@ fn weighted(rng: &mut Pcg64Mcg, weights: &[u32]) -> usize {
 
 /// Builds a world of `n_rooms` rooms and `n_things` things. The caller checks the counts
 /// against the word lists.
-pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layout {
+pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize, doors: bool) -> Layout {
     // Rooms: grow a tree on the grid from (0, 0), each new room next to a random earlier one.
     let mut pool: Vec<(&'static str, &'static str)> = names::ROOMS.to_vec();
     let mut rooms: Vec<Room> = Vec::new();
@@ -163,15 +165,48 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
             name,
             room_type,
             pos,
-            exits: vec![(d.opposite(), from)],
+            exits: vec![(d.opposite(), from, None)],
         });
-        rooms[from].exits.push((d, i));
+        rooms[from].exits.push((d, i, None));
     }
     for r in &mut rooms {
         r.exits
-            .sort_by_key(|(d, _)| Dir::ALL.iter().position(|x| x == d));
+            .sort_by_key(|(d, _, _)| Dir::ALL.iter().position(|x| x == d));
     }
     let start = rng.random_range(0..rooms.len());
+    let mut things: Vec<Thing> = Vec::new();
+
+    // Doors: on some passages, when asked for.
+    if doors {
+        let mut pool = names::DOORS.to_vec();
+        for a in 0..rooms.len() {
+            for e in 0..rooms[a].exits.len() {
+                let (d, b, _) = rooms[a].exits[e];
+                if b < a || pool.is_empty() || !rng.random_bool(0.4) {
+                    continue;
+                }
+                let i = things.len();
+                let n_d = things.iter().filter(|t| t.ty == Ty::D).count();
+                things.push(Thing {
+                    id: format!("d_{n_d}"),
+                    ty: Ty::D,
+                    name: pick(rng, &mut pool),
+                    room_type: rooms[a].room_type,
+                    holder: Holder::Between(a, b),
+                    lock: Lock::Closed,
+                    opens: None,
+                });
+                rooms[a].exits[e].2 = Some(i);
+                let back = rooms[b]
+                    .exits
+                    .iter()
+                    .position(|x| x.0 == d.opposite() && x.1 == a)
+                    .expect("passages are stored both ways");
+                rooms[b].exits[back].2 = Some(i);
+            }
+        }
+    }
+    let n_doors = things.len();
 
     // Kinds of things: containers, supporters, keys, food, objects.
     let mut pools: [Vec<&'static str>; 5] = [
@@ -183,13 +218,10 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
     ];
     let kinds = [Ty::C, Ty::S, Ty::K, Ty::F, Ty::O];
     let mut counts = [0usize; 5];
-    let mut things: Vec<Thing> = Vec::new();
     for _ in 0..n_things {
-        let n_c = counts[0];
-        let n_k = counts[2];
         let mut w = [3u32, 2, 2, 1, 3];
-        // A key needs a container without one.
-        if n_k >= n_c {
+        // A key needs a container or door without one.
+        if counts[2] >= counts[0] + n_doors {
             w[2] = 0;
         }
         for (i, p) in pools.iter().enumerate() {
@@ -213,13 +245,13 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
             opens: None,
         });
     }
-    // Keys match distinct containers; a container with a key may be locked.
-    let mut free_c: Vec<usize> = (0..things.len())
-        .filter(|&i| things[i].ty == Ty::C)
+    // Keys match distinct containers or doors; a lock with a key may be locked.
+    let mut free_l: Vec<usize> = (0..things.len())
+        .filter(|&i| matches!(things[i].ty, Ty::C | Ty::D))
         .collect();
     for i in 0..things.len() {
         if things[i].ty == Ty::K {
-            let c = pick(rng, &mut free_c);
+            let c = pick(rng, &mut free_l);
             things[i].opens = Some(c);
             things[c].lock = if rng.random_bool(0.5) {
                 Lock::Locked
@@ -228,8 +260,9 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
             };
         }
     }
-    for c in free_c {
-        things[c].lock = if rng.random_bool(0.3) {
+    for c in free_l {
+        let p_open = if things[c].ty == Ty::D { 0.5 } else { 0.3 };
+        things[c].lock = if rng.random_bool(p_open) {
             Lock::Open
         } else {
             Lock::Closed
@@ -242,22 +275,30 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
             t.holder = Holder::Room(r);
         }
     }
-    // Portable things: keys first, each into a place that can be reached (a locked container
-    // is reachable once its key is), so no key is shut away behind itself.
+    // Portable things: keys first, each into a place that can be reached from the start
+    // (a locked container or door counts once its key is placed), so no key is shut away
+    // behind its own lock and everything ends up reachable.
     let mut order: Vec<usize> = (0..things.len())
         .filter(|&i| things[i].ty.is_portable())
         .collect();
     order.sort_by_key(|&i| things[i].ty != Ty::K);
-    let mut reachable: Vec<bool> = things.iter().map(|t| t.lock != Lock::Locked).collect();
+    let mut unlockable: Vec<bool> = things.iter().map(|t| t.lock != Lock::Locked).collect();
     for &i in &order {
+        let rooms_ok = reachable_rooms(&rooms, &things, &unlockable, start);
         let mut places: Vec<(Holder, u32)> = vec![(Holder::Inventory, 1)];
-        for r in 0..rooms.len() {
-            places.push((Holder::Room(r), 3));
+        for (r, ok) in rooms_ok.iter().enumerate() {
+            if *ok {
+                places.push((Holder::Room(r), 3));
+            }
         }
         for (j, t) in things.iter().enumerate() {
+            let Holder::Room(r) = t.holder else { continue };
+            if !rooms_ok[r] {
+                continue;
+            }
             match t.ty {
                 Ty::S => places.push((Holder::On(j), 2)),
-                Ty::C if reachable[j] && things[i].opens != Some(j) => {
+                Ty::C if unlockable[j] && things[i].opens != Some(j) => {
                     places.push((Holder::In(j), 3))
                 }
                 _ => {}
@@ -267,7 +308,7 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
         let h = places[weighted(rng, &w)].0;
         things[i].holder = h;
         if let Some(c) = things[i].opens {
-            reachable[c] = true;
+            unlockable[c] = true;
         }
     }
     // Room types: a fixed thing takes its room's; a portable one its holder's.
@@ -278,6 +319,7 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
                 Holder::Room(r) => break rooms[r].room_type,
                 Holder::Inventory => break rooms[start].room_type,
                 Holder::In(j) | Holder::On(j) => h = things[j].holder,
+                Holder::Between(a, _) => break rooms[a].room_type,
             }
         };
         things[i].room_type = rt;
@@ -287,4 +329,27 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize) -> Layo
         things,
         start,
     }
+}
+
+/// Rooms reachable from `start` through passages whose door, if any, is not locked or can be
+/// unlocked (`unlockable`).
+fn reachable_rooms(
+    rooms: &[Room],
+    things: &[Thing],
+    unlockable: &[bool],
+    start: usize,
+) -> Vec<bool> {
+    let mut ok = vec![false; rooms.len()];
+    ok[start] = true;
+    let mut stack = vec![start];
+    while let Some(r) = stack.pop() {
+        for &(_, to, door) in &rooms[r].exits {
+            let pass = door.is_none_or(|d| unlockable[d] || things[d].lock != Lock::Locked);
+            if pass && !ok[to] {
+                ok[to] = true;
+                stack.push(to);
+            }
+        }
+    }
+    ok
 }
