@@ -31,6 +31,8 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
     assert_eq!(walk.len(), c.quest_length, "{c:?}: walkthrough {walk:?}");
     let mut play = Session::new(game.clone());
     play.reset();
+    // The tracked winning policy starts as the walkthrough.
+    assert_eq!(play.policy_commands(), walk, "{c:?}");
     for (i, cmd) in walk.iter().enumerate() {
         assert!(
             play.admissible_commands().contains(cmd),
@@ -40,6 +42,7 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
         let out = play.step(cmd);
         assert!(out.logic_action.is_some(), "{c:?}: `{cmd}` did nothing");
         assert_eq!(out.won, i + 1 == walk.len(), "{c:?}: won at step {i}");
+        assert_eq!(out.intermediate_reward, 1, "{c:?}: step {i} `{cmd}`");
     }
     assert!(play.won());
     assert_eq!(play.score(), game.max_score());
@@ -259,5 +262,40 @@ fn show_example() {
     println!("{}\n", play.reset());
     for cmd in game.walkthrough() {
         println!("> {cmd}\n{}\n", play.step(cmd).feedback);
+    }
+}
+
+/// `cargo test -p agir-text --test generate stats -- --ignored --nocapture`: rule use and
+/// generation time over many seeds for a few sizes.
+#[test]
+#[ignore]
+fn stats() {
+    for (w, o, q) in [(3, 7, 4), (5, 10, 6), (10, 20, 8), (1, 5, 5)] {
+        let t = std::time::Instant::now();
+        let mut uses: std::collections::BTreeMap<String, usize> = Default::default();
+        let (mut two, mut n, mut errs) = (0, 0, 0);
+        for seed in 0..100 {
+            match generate_game(&cfg(w, o, q, seed)) {
+                Ok((_, g)) => {
+                    n += 1;
+                    if g.walkthrough().iter().any(|c| is_two_object(c)) {
+                        two += 1;
+                    }
+                    for a in &g.quest().actions {
+                        *uses
+                            .entry(g.rules()[a.rule as usize].name.clone())
+                            .or_default() += 1;
+                    }
+                }
+                Err(e) => {
+                    errs += 1;
+                    println!("{e}");
+                }
+            }
+        }
+        println!(
+            "w{w} o{o} q{q}: {n} games, {errs} errors, {:.1} ms/game, {two} with a two-object command; {uses:?}",
+            t.elapsed().as_secs_f64() * 1000.0 / 100.0
+        );
     }
 }

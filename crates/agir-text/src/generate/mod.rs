@@ -9,11 +9,17 @@
 //!    ways; `free` only while the door is open).
 //! 2. **Things** (`nb_objects` of them, counting containers `c`, supporters `s`, keys `k`, food
 //!    `f` and other objects `o`, as TextWorld does): containers and supporters stand in rooms;
-//!    each key `match`es one container, which may then be locked; portable things lie on a
+//!    each key `match`es one container (or door), which may then be locked; portable things lie on a
 //!    room's floor, in the inventory, on a supporter or in a container. Keys are placed first and
 //!    only where they can be reached, so no key is shut away behind its own lock.
 //! 3. **The quest** is a random walk of `quest_length` state-changing logic actions from the
 //!    initial state (no look, examine or inventory; no state visited twice, so nothing is undone).
+//!    As in tw-make's quests, which mostly open the world up, the walk favours unlock, open and
+//!    take over drop, close and lock, and favours actions that use what the walk has made (the
+//!    key just taken, the container just opened); half the walks in a world with a locked
+//!    container or door begin with a shortest plan to unlock it (fetch the key, go there,
+//!    unlock), when that fits in the quest. The first half of the worlds tried only accept a
+//!    walk that ends on a thing rather than a move.
 //!    Its win condition is, as in TextWorld, the last action's postconditions, plus every fact the
 //!    walk established that still holds at its end (`in(o, I)`, `open(c)`, `at(o, r)`, ...), so
 //!    each step matters. A breadth-first search over all state-changing actions then checks that
@@ -497,13 +503,21 @@ fn walk(
     len: usize,
     one_object: bool,
     object_last: bool,
+    prefix: &[ActionInst],
 ) -> Option<(Vec<ActionInst>, World)> {
     let mut w = game.initial.clone();
     let mut seen: HashSet<Vec<Fact>> = HashSet::new();
     seen.insert(w.facts().to_vec());
     let mut path = Vec::new();
+    for a in prefix {
+        w.apply(&game.rules()[a.rule as usize], &a.args);
+        if !seen.insert(w.facts().to_vec()) {
+            return None;
+        }
+        path.push(*a);
+    }
     let mut next = Vec::new();
-    for step in 0..len {
+    for step in prefix.len()..len {
         successors(game, &w, &mut next, one_object);
         next.retain(|(_, n)| !seen.contains(n.facts()));
         if object_last && step + 1 == len {
@@ -512,13 +526,34 @@ fn walk(
         if next.is_empty() {
             return None;
         }
+        // Like tw-make's quests, which mostly open things up (unlock, open, take) and whose
+        // steps feed each other: such actions, and any that uses what the walk has made so far
+        // (a key picked up, a container opened), are drawn more often than undoing kinds
+        // (drop, close, lock).
+        let player = game.player_entity();
         let weights: Vec<u32> = next
             .iter()
             .map(|(a, _)| {
-                if game.rules()[a.rule as usize].name.starts_with("go/") {
-                    2
+                let r = &game.rules()[a.rule as usize];
+                let base = match r.name.as_str() {
+                    "unlock/c" | "unlock/d" => 12,
+                    "open/c" | "open/d" => 6,
+                    "take" | "take/c" | "take/s" => 4,
+                    "eat" => 3,
+                    "insert" | "put" => 2,
+                    "drop" | "close/c" | "close/d" | "lock/c" | "lock/d" => 1,
+                    _ => 2,
+                };
+                let chained = r.pre.iter().any(|at| {
+                    let f = ground(at, &a.args);
+                    !(f.pred() == Pred::At && f.arg(0) == player)
+                        && w.has(f)
+                        && !game.initial.has(f)
+                });
+                if chained {
+                    base + 6
                 } else {
-                    3
+                    base
                 }
             })
             .collect();
@@ -535,6 +570,49 @@ fn walk(
         w = n;
     }
     Some((path, w))
+}
+
+/// A shortest plan of at most `max_len` actions from the initial state to a state where
+/// `goal` holds (breadth-first; `None` if there is none or the search grows too big).
+fn plan_to(game: &Game, goal: Fact, max_len: usize) -> Option<Vec<ActionInst>> {
+    let mut seen: HashSet<Vec<Fact>> = HashSet::new();
+    seen.insert(game.initial.facts().to_vec());
+    let mut frontier = vec![(game.initial.clone(), Vec::new())];
+    let mut next = Vec::new();
+    for _ in 0..max_len {
+        let mut layer = Vec::new();
+        for (w, path) in &frontier {
+            successors(game, w, &mut next, false);
+            for (a, n) in next.drain(..) {
+                if seen.insert(n.facts().to_vec()) {
+                    let mut p: Vec<ActionInst> = path.clone();
+                    p.push(a);
+                    if n.has(goal) {
+                        return Some(p);
+                    }
+                    layer.push((n, p));
+                }
+            }
+            if seen.len() > BFS_CAP / 4 {
+                return None;
+            }
+        }
+        frontier = layer;
+    }
+    None
+}
+
+/// Shortest plans to unlock each locked container or door, as quest openings in the manner of
+/// tw-make's key quests (fetch the key, go there, unlock, open, take).
+fn unlock_openings(game: &Game, max_len: usize) -> Vec<Vec<ActionInst>> {
+    let mut out = Vec::new();
+    for f in game.initial.with_pred(Pred::Locked) {
+        let closed = Fact::new(Pred::Closed, [f.arg(0), NONE, NONE]);
+        if let Some(p) = plan_to(game, closed, max_len) {
+            out.push(p);
+        }
+    }
+    out
 }
 
 /// The win condition of a walk: the last action's postconditions, then the facts the walk
@@ -663,13 +741,25 @@ pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
             .map_err(|e| GenerateError::Internal(format!("the world does not load: {e}")))?;
         // Quests that end on a thing (not a move) first, as tw-make's do; moves later.
         let object_last = world_try < WORLD_TRIES / 2;
+        let openings = if cfg.one_object_quest {
+            Vec::new()
+        } else {
+            unlock_openings(&game, cfg.quest_length)
+        };
         for _ in 0..WALK_TRIES {
+            // Half the walks start with a way to unlock something, when there is one.
+            let opening: &[ActionInst] = if !openings.is_empty() && rng.random_bool(0.5) {
+                &openings[rng.random_range(0..openings.len())]
+            } else {
+                &[]
+            };
             let Some((path, end)) = walk(
                 &mut rng,
                 &game,
                 cfg.quest_length,
                 cfg.one_object_quest,
                 object_last,
+                opening,
             ) else {
                 no_walk += 1;
                 continue;

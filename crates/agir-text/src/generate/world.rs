@@ -253,7 +253,7 @@ pub(crate) fn build(rng: &mut Pcg64Mcg, n_rooms: usize, n_things: usize, doors: 
         if things[i].ty == Ty::K {
             let c = pick(rng, &mut free_l);
             things[i].opens = Some(c);
-            things[c].lock = if rng.random_bool(0.5) {
+            things[c].lock = if rng.random_bool(0.65) {
                 Lock::Locked
             } else {
                 Lock::Closed
