@@ -129,9 +129,10 @@ fn other_sizes() {
 
 #[test]
 fn one_object_quests() {
-    for seed in 0..100 {
+    for seed in 0..150 {
         let c = GenerateConfig {
             one_object_quest: true,
+            doors: seed >= 100,
             ..cfg(3, 7, 4, seed)
         };
         let game = check_game(&c);
