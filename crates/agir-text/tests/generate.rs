@@ -166,7 +166,13 @@ fn doors() {
         if game.entities().iter().any(|e| e.ty == Ty::D) {
             with_doors += 1;
         }
-        if json.contains("\"name\":\"locked\",\"arguments\":[{\"name\":\"d_") {
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        if v["world"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f["name"] == "locked" && f["arguments"][0]["type"] == "d")
+        {
             locked_doors += 1;
         }
         if game.quest().actions.iter().any(|a| {
@@ -299,4 +305,16 @@ fn stats() {
             t.elapsed().as_secs_f64() * 1000.0 / 100.0
         );
     }
+}
+
+#[test]
+fn written_like_tw_make() {
+    let json = generate(&cfg(3, 7, 4, 1)).unwrap().to_json_string();
+    assert!(
+        json.starts_with(r#"{"version": 1, "world": [{"name": "#),
+        "{}",
+        &json[..80]
+    );
+    assert!(!json.contains('\n'));
+    assert!(json.ends_with("\"}"));
 }

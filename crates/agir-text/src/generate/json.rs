@@ -175,10 +175,52 @@ pub struct GameJson {
     pub objective: String,
 }
 
+/// Python's `json.dumps` layout, as in tw-make's files: one line, `", "` between items and
+/// `": "` after keys.
+struct PythonStyle;
+
+impl serde_json::ser::Formatter for PythonStyle {
+    fn begin_array_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        writer: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        if first {
+            Ok(())
+        } else {
+            writer.write_all(b", ")
+        }
+    }
+
+    fn begin_object_key<W: ?Sized + std::io::Write>(
+        &mut self,
+        writer: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        if first {
+            Ok(())
+        } else {
+            writer.write_all(b", ")
+        }
+    }
+
+    fn begin_object_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        writer: &mut W,
+    ) -> std::io::Result<()> {
+        writer.write_all(b": ")
+    }
+}
+
 impl GameJson {
-    /// The game as JSON text (compact, like tw-make's file; deterministic).
+    /// The game as JSON text, laid out as tw-make writes it (Python's `json.dumps`: one line,
+    /// `", "` and `": "` separators); deterministic.
     pub fn to_json_string(&self) -> String {
-        serde_json::to_string(self).expect("a GameJson always serialises")
+        let mut out = Vec::new();
+        let mut ser = serde_json::Serializer::with_formatter(&mut out, PythonStyle);
+        self.serialize(&mut ser)
+            .expect("a GameJson always serialises");
+        String::from_utf8(out).expect("serde_json writes UTF-8")
     }
 
     /// The game as indented JSON text.

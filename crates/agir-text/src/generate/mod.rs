@@ -41,7 +41,7 @@
 //!
 //! let cfg = GenerateConfig { world_size: 3, nb_objects: 7, quest_length: 4, seed: 1, ..Default::default() };
 //! let (json, game) = generate_game(&cfg).unwrap();
-//! assert!(json.starts_with("{\"version\":1,"));
+//! assert!(json.starts_with("{\"version\": 1, \"world\": [{\"name\": \"at\", "));
 //! let game = Arc::new(game);
 //! let mut play = Session::new(game.clone());
 //! play.reset();

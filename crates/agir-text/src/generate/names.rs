@@ -87,7 +87,14 @@ pub(crate) const SUPPORTERS: &[&str] = &[
 
 /// Keys.
 pub(crate) const KEYS: &[&str] = &[
-    "key", "latchkey", "passkey", "keycard", "passcard", "smartcard", "keyfob", "gatekey",
+    "key",
+    "latchkey",
+    "passkey",
+    "keycard",
+    "passcard",
+    "smartcard",
+    "keyfob",
+    "gatekey",
 ];
 
 /// Food.
