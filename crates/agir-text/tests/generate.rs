@@ -318,3 +318,42 @@ fn written_like_tw_make() {
     assert!(!json.contains('\n'));
     assert!(json.ends_with("\"}"));
 }
+
+#[test]
+fn never_panics_and_fails_only_with_no_quest_found() {
+    let t = std::time::Instant::now();
+    for w in [1, 2, 4] {
+        for o in [0, 1, 3, 8] {
+            for q in [1, 3, 7] {
+                for seed in 0..2 {
+                    for doors in [false, true] {
+                        let c = GenerateConfig {
+                            doors,
+                            ..cfg(w, o, q, seed)
+                        };
+                        match generate(&c) {
+                            Ok(_) => {
+                                check_game(&c);
+                            }
+                            Err(GenerateError::NoQuestFound { .. }) => {}
+                            Err(e) => panic!("{c:?}: {e}"),
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{:?}", t.elapsed());
+}
+
+#[test]
+fn largest_world() {
+    for seed in 0..3 {
+        for doors in [false, true] {
+            check_game(&GenerateConfig {
+                doors,
+                ..cfg(28, 100, 3, seed)
+            });
+        }
+    }
+}
