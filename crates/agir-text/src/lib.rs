@@ -18,7 +18,9 @@
 //! - [`conformance`]: replay of traces recorded from TextWorld;
 //! - [`vocab`]: words to token ids, per game or shared across games;
 //! - [`env`]: [`TextEnv`], a game as an [`agir_core::Env`] (token observations, a fixed command
-//!   list, `rejected` = the game refused the command).
+//!   list, `rejected` = the game refused the command);
+//! - [`generate`]: new games in the manner of `tw-make custom` (rooms, objects, a quest with a
+//!   verified shortest walkthrough), written as game JSON.
 //!
 //! ```
 //! use std::sync::Arc;
@@ -47,6 +49,7 @@ pub mod conformance;
 pub mod env;
 pub mod error;
 pub mod game;
+pub mod generate;
 pub mod logic;
 pub mod parser;
 pub mod play;

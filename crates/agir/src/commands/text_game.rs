@@ -26,7 +26,17 @@ pub fn game_json(cfg: &DqnConfig) -> Result<String> {
         return std::fs::read_to_string(&t.game)
             .with_context(|| format!("env.text.game: cannot read {}", t.game));
     }
-    bail!("GENERATE_PENDING")
+    let gen = agir_text::generate::GenerateConfig {
+        world_size: t.world_size,
+        nb_objects: t.nb_objects,
+        quest_length: t.quest_length,
+        seed: t.game_seed,
+        one_object_quest: t.one_object_quest,
+        ..agir_text::generate::GenerateConfig::default()
+    };
+    agir_text::generate::generate(&gen)
+        .map(|g| g.to_json_string())
+        .map_err(|e| anyhow::anyhow!("generating the game: {e}"))
 }
 
 /// The environment of `json` as `cfg` presents it.
