@@ -100,7 +100,8 @@ enum Command {
     },
     /// Reproduce an experiment of the thesis with several seeds.
     Repro {
-        /// Which: dqn-f-grid (DQN vs DQN-F on ForbiddenRooms, Fig. 2.8 and 2.10).
+        /// Which: dqn-f-grid (DQN vs DQN-F on ForbiddenRooms, Fig. 2.8 and 2.10) or dqn-f-text
+        /// (on a generated text game, Fig. 2.9).
         experiment: String,
         /// smoke (minutes) or paper (the authors' budget).
         #[arg(long, default_value = "smoke")]
@@ -237,12 +238,17 @@ fn main() -> ExitCode {
             out,
             jobs,
         } => match experiment.as_str() {
-            "dqn-f-grid" => {
+            name @ ("dqn-f-grid" | "dqn-f-text") => {
                 let command = std::env::args().collect::<Vec<_>>().join(" ");
-                commands::repro::dqn_f_grid(&scale, seeds, &out, jobs, command)
+                let exp = if name == "dqn-f-grid" {
+                    &commands::repro::DQN_F_GRID
+                } else {
+                    &commands::repro::DQN_F_TEXT
+                };
+                commands::repro::run(exp, &scale, seeds, &out, jobs, command)
             }
             other => Err(anyhow::anyhow!(
-                "unknown experiment `{other}`; available: dqn-f-grid"
+                "unknown experiment `{other}`; available: dqn-f-grid, dqn-f-text"
             )),
         },
         Command::Bench {

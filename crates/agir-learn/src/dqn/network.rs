@@ -166,7 +166,9 @@ impl QNetwork {
 }
 
 /// Splits a batch of text observations (`[B, fields, tokens]` u16 little-endian) into one
-/// `[B, tokens]` id tensor per field.
+/// `[B, T_f]` id tensor per field, where `T_f` is the longest text of the field in the batch:
+/// trailing padding is cut (the encoders skip padding, so the values are the same, and short
+/// texts such as the inventory cost a few LSTM steps instead of `tokens`).
 pub fn token_batch(
     obs: &[u8],
     batch: usize,
@@ -175,17 +177,27 @@ pub fn token_batch(
     device: &Device,
 ) -> Vec<Tensor<2, Int>> {
     debug_assert_eq!(obs.len(), batch * fields * tokens * 2);
+    let id = |b: usize, f: usize, t: usize| {
+        let at = ((b * fields + f) * tokens + t) * 2;
+        u16::from_le_bytes([obs[at], obs[at + 1]])
+    };
     (0..fields)
         .map(|f| {
-            let mut ids = Vec::with_capacity(batch * tokens);
+            let len = (0..batch)
+                .map(|b| {
+                    (0..tokens)
+                        .rev()
+                        .find(|&t| id(b, f, t) != 0)
+                        .map_or(0, |t| t + 1)
+                })
+                .max()
+                .unwrap_or(0)
+                .max(1);
+            let mut ids = Vec::with_capacity(batch * len);
             for b in 0..batch {
-                let row = &obs[((b * fields + f) * tokens) * 2..][..tokens * 2];
-                ids.extend(
-                    row.chunks_exact(2)
-                        .map(|p| i64::from(u16::from_le_bytes([p[0], p[1]]))),
-                );
+                ids.extend((0..len).map(|t| i64::from(id(b, f, t))));
             }
-            Tensor::from_data(TensorData::new(ids, [batch, tokens]), device)
+            Tensor::from_data(TensorData::new(ids, [batch, len]), device)
         })
         .collect()
 }

@@ -1,5 +1,6 @@
-//! `agir repro dqn-f-grid`: DQN and DQN-F on ForbiddenRooms with the same seeds, the summary
-//! and the thesis' Fig. 2.8 and 2.10.
+//! `agir repro dqn-f-grid` and `agir repro dqn-f-text`: DQN and DQN-F with the same seeds on
+//! ForbiddenRooms (thesis Fig. 2.8 and 2.10) or on a generated text game (Fig. 2.9), the summary
+//! and the figures.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -13,30 +14,62 @@ use anyhow::{bail, Result};
 
 use super::train::{resolve, run_into, PRESETS};
 
-/// The methods compared, with their preset.
-const METHODS: [(&str, &str, &str); 2] =
-    [("dqn", "dqn-grid", "DQN"), ("dqn_f", "dqn-f-grid", "DQN-F")];
+/// The methods compared: summary key and label.
+const METHODS: [(&str, &str); 2] = [("dqn", "DQN"), ("dqn_f", "DQN-F")];
+
+/// One DQN-vs-DQN-F experiment.
+pub struct Experiment {
+    /// Its name (`agir repro NAME`).
+    pub name: &'static str,
+    /// The presets of DQN and DQN-F.
+    pub presets: [&'static str; 2],
+    /// The smoke scale's overrides (paper: the presets as they are).
+    pub smoke: &'static [&'static str],
+    /// The file of the learning-curve figure.
+    pub curves: &'static str,
+}
+
+/// DQN vs DQN-F on ForbiddenRooms (thesis Fig. 2.8 and 2.10).
+pub const DQN_F_GRID: Experiment = Experiment {
+    name: "dqn-f-grid",
+    presets: ["dqn-grid", "dqn-f-grid"],
+    // Minutes on 2 cores, enough for the frontier loss to separate the methods.
+    smoke: &[
+        "total_frames=6000",
+        "eps_decay_frames=3000",
+        "learning_starts=500",
+        "eval_episodes=20",
+        "log_every=500",
+    ],
+    curves: "fig-2.8.png",
+};
+
+/// DQN vs DQN-F on a generated text game (thesis Fig. 2.9).
+pub const DQN_F_TEXT: Experiment = Experiment {
+    name: "dqn-f-text",
+    presets: ["dqn-text", "dqn-f-text"],
+    smoke: &[
+        "total_frames=3000",
+        "eps_decay_frames=1500",
+        "learning_starts=300",
+        "eval_episodes=5",
+        "log_every=250",
+    ],
+    curves: "fig-2.9.png",
+};
 
 /// Overrides of each scale. Paper: the presets as they are (the authors' budget).
-fn scale_overrides(scale: &str) -> Result<Vec<String>> {
+fn scale_overrides(exp: &Experiment, scale: &str) -> Result<Vec<String>> {
     Ok(match scale {
         "paper" => vec![],
-        // Minutes on 2 cores, enough for the frontier loss to separate the methods.
-        "smoke" => [
-            "total_frames=6000",
-            "eps_decay_frames=3000",
-            "learning_starts=500",
-            "eval_episodes=20",
-            "log_every=500",
-        ]
-        .map(String::from)
-        .to_vec(),
+        "smoke" => exp.smoke.iter().map(|s| s.to_string()).collect(),
         s => bail!("unknown --scale `{s}`: use smoke or paper"),
     })
 }
 
 /// Runs the experiment; `jobs` runs train at once.
-pub fn dqn_f_grid(
+pub fn run(
+    exp: &Experiment,
     scale: &str,
     seeds: u64,
     out: &Path,
@@ -46,12 +79,12 @@ pub fn dqn_f_grid(
     if seeds == 0 {
         bail!("--seeds must be at least 1");
     }
-    let sets = scale_overrides(scale)?;
+    let sets = scale_overrides(exp, scale)?;
     let mut work: Vec<(usize, u64, DqnConfig, PathBuf)> = Vec::new();
-    for (m, (key, preset, _)) in METHODS.iter().enumerate() {
+    for (m, ((key, _), preset)) in METHODS.iter().zip(exp.presets).enumerate() {
         let text = PRESETS
             .iter()
-            .find(|p| p.0 == *preset)
+            .find(|p| p.0 == preset)
             .map(|p| p.1)
             .unwrap_or_default();
         for seed in 0..seeds {
@@ -95,8 +128,8 @@ pub fn dqn_f_grid(
     }
     let mut results = results.into_inner().unwrap();
     results.sort_by_key(|r| (r.0, r.1));
-    let mut summary = Summary::new("dqn-f-grid", scale, (0..seeds).collect(), frames, command);
-    for (m, (key, _, _)) in METHODS.iter().enumerate() {
+    let mut summary = Summary::new(exp.name, scale, (0..seeds).collect(), frames, command);
+    for (m, (key, _)) in METHODS.iter().enumerate() {
         let runs: Vec<&TrainOutcome> = results.iter().filter(|r| r.0 == m).map(|r| &r.2).collect();
         let per =
             |f: &dyn Fn(&TrainOutcome) -> f64| runs.iter().map(|o| f(o)).collect::<Vec<f64>>();
@@ -116,14 +149,14 @@ pub fn dqn_f_grid(
         summary.insert_per_seed(key, "frames_per_sec", &per(&|o| o.sps))?;
     }
     let path = summary.write(out.join("summary.json"))?;
-    figures(&results, out)?;
+    figures(&results, out, exp.curves)?;
     println!(
         "wrote {}, {}, {}",
         path.display(),
-        out.join("fig-2.8.png").display(),
+        out.join(exp.curves).display(),
         out.join("fig-2.10.png").display()
     );
-    for (key, _, _) in METHODS {
+    for (key, _) in METHODS {
         let m = &summary.methods[key].metrics;
         println!(
             "{key:6} success_rate {:.3} ± {:.3}   forbidden_per_episode {:.1} ± {:.1}",
@@ -136,14 +169,14 @@ pub fn dqn_f_grid(
     Ok(ExitCode::SUCCESS)
 }
 
-fn figures(results: &[(usize, u64, TrainOutcome)], out: &Path) -> Result<()> {
+fn figures(results: &[(usize, u64, TrainOutcome)], out: &Path, curves: &str) -> Result<()> {
     let frames = results.iter().map(|r| r.2.frames).max().unwrap_or(1) as f64;
     let grid = plot::linspace(0.0, frames, 60);
     let series = |pick: &dyn Fn(&agir_learn::dqn::CurvePoint) -> f64| -> Vec<Series> {
         METHODS
             .iter()
             .enumerate()
-            .map(|(m, (_, _, label))| {
+            .map(|(m, (_, label))| {
                 let runs: Vec<(Vec<f64>, Vec<f64>)> = results
                     .iter()
                     .filter(|r| r.0 == m)
@@ -159,7 +192,7 @@ fn figures(results: &[(usize, u64, TrainOutcome)], out: &Path) -> Result<()> {
             .collect()
     };
     plot::panels(
-        out.join("fig-2.8.png"),
+        out.join(curves),
         &[
             Panel::curves(
                 "Forbidden actions per episode",
@@ -178,7 +211,7 @@ fn figures(results: &[(usize, u64, TrainOutcome)], out: &Path) -> Result<()> {
     )?;
     // Fig. 2.10: Q-values of all actions in the probe state, early and late, seed 0.
     let mut panels = Vec::new();
-    for (m, (_, _, label)) in METHODS.iter().enumerate() {
+    for (m, (_, label)) in METHODS.iter().enumerate() {
         let Some(run) = results.iter().find(|r| r.0 == m) else {
             continue;
         };

@@ -13,7 +13,7 @@ use agir_learn::summary::write_atomic;
 use anyhow::{bail, Context, Result};
 
 /// The presets shipped in `experiments/`, embedded so that `agir repro` runs anywhere.
-pub const PRESETS: [(&str, &str); 2] = [
+pub const PRESETS: [(&str, &str); 4] = [
     (
         "dqn-grid",
         include_str!("../../../../experiments/dqn-grid.toml"),
@@ -21,6 +21,14 @@ pub const PRESETS: [(&str, &str); 2] = [
     (
         "dqn-f-grid",
         include_str!("../../../../experiments/dqn-f-grid.toml"),
+    ),
+    (
+        "dqn-text",
+        include_str!("../../../../experiments/dqn-text.toml"),
+    ),
+    (
+        "dqn-f-text",
+        include_str!("../../../../experiments/dqn-f-text.toml"),
     ),
 ];
 
@@ -186,7 +194,9 @@ pub fn eval_cmd(run: &Path, episodes: u64) -> Result<ExitCode> {
     if cfg.env.name == "text" {
         let game = super::text_game::of_run(&cfg, run)?;
         let (mut env, layout) = (game.env, game.layout);
-        let actions = agir_core::Env::action_space(&env).cardinality().unwrap_or(0) as usize;
+        let actions = agir_core::Env::action_space(&env)
+            .cardinality()
+            .unwrap_or(0) as usize;
         let mut agent = DqnAgent::with_layout(&cfg, actions, layout)
             .map_err(|e| anyhow::anyhow!(e.to_string()))?;
         agent.load(run).map_err(|e| anyhow::anyhow!(e))?;
