@@ -1,0 +1,68 @@
+//! DQN and DQN-F on a generated text game at smoke scale (thesis 2.5.2, Fig. 2.9): the frontier
+//! loss keeps the greedy policy off the commands the game refuses.
+
+use std::sync::Arc;
+
+use agir_learn::dqn::{train_layout_on, DqnConfig, RunOptions, TokenBytes};
+use agir_text::generate::{generate, GenerateConfig};
+use agir_text::{Game, TextEnv, TextEnvConfig, Vocabulary};
+
+const PRESET: &str = include_str!("../../../experiments/dqn-f-text.toml");
+
+fn config(frontier: bool) -> DqnConfig {
+    let mut cfg = DqnConfig::from_toml(PRESET).unwrap();
+    cfg.total_frames = 2500;
+    cfg.eps_decay_frames = 1250;
+    cfg.learning_starts = 300;
+    cfg.eval_episodes = 3;
+    cfg.log_every = 250;
+    if !frontier {
+        cfg.frontier = None;
+    }
+    cfg
+}
+
+fn env(cfg: &DqnConfig) -> TokenBytes<TextEnv> {
+    let t = &cfg.env.text;
+    let json = generate(&GenerateConfig {
+        world_size: t.world_size,
+        nb_objects: t.nb_objects,
+        quest_length: t.quest_length,
+        seed: t.game_seed,
+        one_object_quest: t.one_object_quest,
+        ..GenerateConfig::default()
+    })
+    .unwrap()
+    .to_json_string();
+    let game = Arc::new(Game::from_json_str(&json).unwrap());
+    let vocab = Arc::new(Vocabulary::for_game_json(&json).unwrap());
+    let env_cfg = TextEnvConfig {
+        tokens: t.tokens,
+        max_steps: cfg.env.max_steps,
+        ..TextEnvConfig::default()
+    };
+    TokenBytes::new(TextEnv::new(game, vocab, env_cfg).unwrap()).unwrap()
+}
+
+#[test]
+fn dqn_f_takes_fewer_refused_commands_than_dqn_on_a_text_game() {
+    let mut forbidden = Vec::new();
+    for frontier in [false, true] {
+        let cfg = config(frontier);
+        let mut e = env(&cfg);
+        let vocab = e.inner().vocabulary().len();
+        let layout = e.layout(vocab);
+        let mut probe = e.clone();
+        let (out, _) =
+            train_layout_on(&cfg, &mut e, &mut probe, layout, RunOptions::default()).unwrap();
+        assert_eq!(out.snapshots[0].q.len(), 46, "the thesis' 46 actions");
+        let last = out.curve.last().unwrap().forbidden_per_episode;
+        forbidden.push((last, out.eval_forbidden_per_episode()));
+    }
+    let msg = format!(
+        "forbidden per episode (training window, greedy): DQN {:?}, DQN-F {:?}",
+        forbidden[0], forbidden[1]
+    );
+    eprintln!("{msg}");
+    assert!(forbidden[1].1 < forbidden[0].1, "{msg}");
+}
