@@ -166,6 +166,18 @@ enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// Steps per second of a text game (random verb-object commands) as an environment with
+    /// token observations and as a game producing its texts.
+    Text {
+        /// A TextWorld game JSON (default: the generated 3-room, 7-object, length-4 game).
+        game: Option<PathBuf>,
+        /// Seconds of measurement per mode.
+        #[arg(long, default_value_t = 3.0)]
+        seconds: f64,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Mean reset (level generation) time of every registered environment.
     Resets {
         /// Restrict to these ids (repeatable).
@@ -262,6 +274,14 @@ fn main() -> ExitCode {
         Command::Bench {
             what: BenchWhat::Resets { envs, count, json },
         } => commands::bench::resets(&envs, count, json),
+        Command::Bench {
+            what:
+                BenchWhat::Text {
+                    game,
+                    seconds,
+                    json,
+                },
+        } => commands::bench_text::run(game.as_deref(), seconds, json),
         Command::Bench {
             what:
                 BenchWhat::Dqn {

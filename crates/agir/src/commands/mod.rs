@@ -1,6 +1,7 @@
 //! One module per command.
 
 pub mod bench;
+pub mod bench_text;
 pub mod conformance;
 pub mod envs;
 pub mod layout;
