@@ -231,7 +231,7 @@ pub fn load(game_path: &Path) -> Result<Case, TraceError> {
     })
 }
 
-/// The cases shipped in the crate (recorded from TextWorld 1.7.0, seeds 1-3).
+/// The cases shipped in the crate (recorded from TextWorld 1.7.0, seeds 1-5).
 pub fn shipped() -> Vec<(&'static str, &'static str, &'static str, &'static [u8])> {
     macro_rules! case {
         ($n:literal) => {
@@ -244,7 +244,13 @@ pub fn shipped() -> Vec<(&'static str, &'static str, &'static str, &'static [u8]
             )
         };
     }
-    vec![case!("g1"), case!("g2"), case!("g3")]
+    vec![
+        case!("g1"),
+        case!("g2"),
+        case!("g3"),
+        case!("g4"),
+        case!("g5"),
+    ]
 }
 
 /// Builds a case from in-memory texts.

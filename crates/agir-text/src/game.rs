@@ -150,7 +150,7 @@ pub struct Game {
     pub(crate) rules: Vec<Rule>,
     pub(crate) ids: RuleIds,
     pub(crate) initial: World,
-    pub(crate) quest: Quest,
+    pub(crate) quests: Vec<Quest>,
     pub(crate) vocab: Vec<String>,
     objective: String,
     walkthrough: Vec<String>,
@@ -361,89 +361,38 @@ impl Game {
                 s
             })
             .collect();
-        // Quest.
-        if raw.quests.len() != 1 {
-            return Err(GameError::Unsupported(format!(
-                "{} quests (exactly one is supported, as tw-make custom writes)",
-                raw.quests.len()
-            )));
+        // Quests: tw-make may split a quest into sub-quests, each with its own reward.
+        if raw.quests.is_empty() {
+            return Err(GameError::Unsupported("a game without quests".into()));
         }
-        let q = &raw.quests[0];
-        if !q.fail_events.is_empty() {
-            return Err(GameError::Unsupported("quests with fail_events".into()));
-        }
-        if q.win_events.len() != 1 {
-            return Err(GameError::Unsupported(format!(
-                "a quest with {} win events (exactly one is supported)",
-                q.win_events.len()
-            )));
-        }
-        let ev = &q.win_events[0];
-        let win = ev
-            .condition
-            .preconditions
-            .iter()
-            .map(|f| fact(f, "the quest's win condition"))
-            .collect::<Result<Vec<_>, _>>()?;
-        let mut actions = Vec::new();
-        for a in &ev.actions {
-            let place = format!("quest action `{}`", a.name);
-            let mut pre = a
+        let mut quests = Vec::new();
+        for (qi, q) in raw.quests.iter().enumerate() {
+            if !q.fail_events.is_empty() {
+                return Err(GameError::Unsupported(format!(
+                    "quest {qi} has fail_events"
+                )));
+            }
+            if q.win_events.len() != 1 {
+                return Err(GameError::Unsupported(format!(
+                    "quest {qi} has {} win events (exactly one is supported)",
+                    q.win_events.len()
+                )));
+            }
+            let ev = &q.win_events[0];
+            let win = ev
+                .condition
                 .preconditions
                 .iter()
-                .map(|f| fact(f, &place))
+                .map(|f| fact(f, "a quest's win condition"))
                 .collect::<Result<Vec<_>, _>>()?;
-            // TWL's aliases: `south_of(r, r')` is `north_of(r', r)`, `east_of(r, r')` is
-            // `west_of(r', r)`; quest actions are written with the canonical forms.
-            let canonical = |f: Fact| match f.pred() {
-                Pred::SouthOf => Fact::new(Pred::NorthOf, [f.arg(1), f.arg(0), NONE]),
-                Pred::EastOf => Fact::new(Pred::WestOf, [f.arg(1), f.arg(0), NONE]),
-                _ => f,
-            };
-            let mut wanted: Vec<Fact> = pre.iter().map(|f| canonical(*f)).collect();
-            wanted.sort_unstable();
-            wanted.dedup();
-            for f in pre.clone() {
-                match f.pred() {
-                    Pred::NorthOf => pre.push(Fact::new(Pred::SouthOf, [f.arg(1), f.arg(0), NONE])),
-                    Pred::WestOf => pre.push(Fact::new(Pred::EastOf, [f.arg(1), f.arg(0), NONE])),
-                    _ => {}
-                }
+            let mut actions = Vec::new();
+            for a in &ev.actions {
+                actions.push(ground_action(a, &rules, &types, &fact)?);
             }
-            pre.sort_unstable();
-            pre.dedup();
-            let ri = rules.iter().position(|r| r.name == a.name).ok_or_else(|| {
-                GameError::BadQuestAction {
-                    action: a.name.clone(),
-                    rule: a.name.clone(),
-                    why: "the game has no such rule".into(),
-                }
-            })?;
-            let rule = &rules[ri];
-            let mut found = None;
-            for_each_match(rule, &pre, &types, [NONE; MAX_PARAMS], &mut |b| {
-                let mut g: Vec<Fact> = rule
-                    .pre
-                    .iter()
-                    .map(|at| canonical(crate::state::ground(at, b)))
-                    .collect();
-                g.sort_unstable();
-                g.dedup();
-                if g == wanted {
-                    found = Some(*b);
-                    false
-                } else {
-                    true
-                }
-            });
-            let args = found.ok_or_else(|| GameError::BadQuestAction {
-                action: a.name.clone(),
-                rule: rule.name.clone(),
-                why: "its preconditions are not an instance of the rule".into(),
-            })?;
-            actions.push(ActionInst {
-                rule: ri as u8,
-                args,
+            quests.push(Quest {
+                win,
+                actions,
+                reward: q.reward,
             });
         }
         let n = entities.len();
@@ -455,11 +404,7 @@ impl Game {
             rules,
             ids,
             initial: World::new(world, n),
-            quest: Quest {
-                win,
-                actions,
-                reward: q.reward,
-            },
+            quests,
             vocab,
             objective: raw.objective,
             walkthrough: raw.metadata.walkthrough,
@@ -514,9 +459,9 @@ impl Game {
         &self.rules
     }
 
-    /// The quest.
-    pub fn quest(&self) -> &Quest {
-        &self.quest
+    /// The quests (tw-make may split one into sub-quests; all must be completed to win).
+    pub fn quests(&self) -> &[Quest] {
+        &self.quests
     }
 
     /// The objective text (printed on reset).
@@ -529,9 +474,9 @@ impl Game {
         &self.walkthrough
     }
 
-    /// The highest score (the quest's reward).
+    /// The highest score (the sum of the quests' rewards).
     pub fn max_score(&self) -> i64 {
-        self.quest.reward
+        self.quests.iter().map(|q| q.reward).sum()
     }
 
     /// Named non-room entities in `infos` order (TextWorld's `objects_names`).
@@ -642,4 +587,73 @@ impl Game {
         s.push(')');
         s
     }
+}
+
+/// Grounds a quest action: the instance of its rule whose preconditions are the action's.
+fn ground_action(
+    a: &RawAction,
+    rules: &[Rule],
+    types: &[Ty],
+    fact: &dyn Fn(&RawFact, &str) -> Result<Fact, GameError>,
+) -> Result<ActionInst, GameError> {
+    let place = format!("quest action `{}`", a.name);
+    let mut pre = a
+        .preconditions
+        .iter()
+        .map(|f| fact(f, &place))
+        .collect::<Result<Vec<_>, _>>()?;
+    // TWL's aliases: `south_of(r, r')` is `north_of(r', r)`, `east_of(r, r')` is
+    // `west_of(r', r)`; quest actions are written with the canonical forms.
+    let canonical = |f: Fact| match f.pred() {
+        Pred::SouthOf => Fact::new(Pred::NorthOf, [f.arg(1), f.arg(0), NONE]),
+        Pred::EastOf => Fact::new(Pred::WestOf, [f.arg(1), f.arg(0), NONE]),
+        _ => f,
+    };
+    let mut wanted: Vec<Fact> = pre.iter().map(|f| canonical(*f)).collect();
+    wanted.sort_unstable();
+    wanted.dedup();
+    for f in pre.clone() {
+        match f.pred() {
+            Pred::NorthOf => pre.push(Fact::new(Pred::SouthOf, [f.arg(1), f.arg(0), NONE])),
+            Pred::WestOf => pre.push(Fact::new(Pred::EastOf, [f.arg(1), f.arg(0), NONE])),
+            _ => {}
+        }
+    }
+    pre.sort_unstable();
+    pre.dedup();
+    let ri =
+        rules
+            .iter()
+            .position(|r| r.name == a.name)
+            .ok_or_else(|| GameError::BadQuestAction {
+                action: a.name.clone(),
+                rule: a.name.clone(),
+                why: "the game has no such rule".into(),
+            })?;
+    let rule = &rules[ri];
+    let mut found = None;
+    for_each_match(rule, &pre, types, [NONE; MAX_PARAMS], &mut |b| {
+        let mut g: Vec<Fact> = rule
+            .pre
+            .iter()
+            .map(|at| canonical(crate::state::ground(at, b)))
+            .collect();
+        g.sort_unstable();
+        g.dedup();
+        if g == wanted {
+            found = Some(*b);
+            false
+        } else {
+            true
+        }
+    });
+    let args = found.ok_or_else(|| GameError::BadQuestAction {
+        action: a.name.clone(),
+        rule: rule.name.clone(),
+        why: "its preconditions are not an instance of the rule".into(),
+    })?;
+    Ok(ActionInst {
+        rule: ri as u8,
+        args,
+    })
 }

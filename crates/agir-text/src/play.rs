@@ -47,7 +47,8 @@ pub struct Session {
     turns: u32,
     won: bool,
     last_action: Option<ActionInst>,
-    policy: Policy,
+    policies: Vec<Policy>,
+    completed: Vec<bool>,
     scratch: Vec<EntityId>,
 }
 
@@ -67,7 +68,10 @@ impl Session {
     /// A new episode (call [`Session::reset`] for the opening text).
     pub fn new(game: Arc<Game>) -> Session {
         let world = game.initial.clone();
-        let policy = Policy::new(&game);
+        let policies = (0..game.quests.len())
+            .map(|q| Policy::new(&game, q))
+            .collect();
+        let completed = vec![false; game.quests.len()];
         Session {
             game,
             world,
@@ -76,7 +80,8 @@ impl Session {
             turns: 1,
             won: false,
             last_action: None,
-            policy,
+            policies,
+            completed,
             scratch: Vec::with_capacity(16),
         }
     }
@@ -175,18 +180,33 @@ impl Session {
         s
     }
 
-    /// The remaining winning policy as commands.
+    /// The remaining winning policy as commands: the quests' policies, in quest order.
     pub fn policy_commands(&self) -> Vec<String> {
-        self.policy
-            .actions()
+        self.policy()
             .iter()
             .map(|a| self.game.action_command(a))
             .collect()
     }
 
-    /// The remaining winning policy as rule instances.
-    pub fn policy(&self) -> &[ActionInst] {
-        self.policy.actions()
+    /// The remaining winning policy as rule instances: the quests' policies merged in quest
+    /// order, an action shared by several quests appearing once (as TextWorld merges their
+    /// dependency trees).
+    pub fn policy(&self) -> Vec<ActionInst> {
+        let mut out: Vec<ActionInst> = Vec::new();
+        for a in self.policies.iter().flat_map(|p| p.actions().iter()) {
+            if !out.contains(a) {
+                out.push(*a);
+            }
+        }
+        out
+    }
+
+    fn policy_len(&self) -> Option<usize> {
+        if self.policies.iter().all(|p| p.winnable()) {
+            Some(self.policy().len())
+        } else {
+            None
+        }
     }
 
     /// What the player can see (§5.2), into `out`: things in the room, on supporters here, in
@@ -282,24 +302,38 @@ impl Session {
             self.moves += 1;
             self.last_action = Some(a);
             out.logic_action = Some(a);
-            let prev = self.policy.actions().len();
-            let was_winnable = self.policy.winnable();
-            self.policy.update(&game, &a, &before, &self.world);
-            if was_winnable && self.policy.winnable() {
-                let now = self.policy.actions().len();
+            let prev = self.policy_len();
+            for p in self.policies.iter_mut() {
+                p.update(&game, &a, &before, &self.world);
+            }
+            if let (Some(prev), Some(now)) = (prev, self.policy_len()) {
                 out.intermediate_reward = (prev as i64 - now as i64).signum() as i32;
             }
         }
-        if self.game.quest.win.iter().all(|f| self.world.has(*f)) {
-            self.won = true;
-            self.score += self.game.quest.reward;
-            out.reward = self.game.quest.reward;
+        // Inform's every-turn rules: each quest completed now adds its reward.
+        let mut gained = 0;
+        for (q, quest) in self.game.quests.iter().enumerate() {
+            if !self.completed[q] && quest.win.iter().all(|f| self.world.has(*f)) {
+                self.completed[q] = true;
+                self.policies[q].complete();
+                gained += quest.reward;
+            }
+        }
+        if gained != 0 {
+            self.score += gained;
+            out.reward = gained;
             out.score = self.score;
-            out.won = true;
-            out.done = true;
-            out.intermediate_reward = 1;
+            // "take X from Y" reports through Inform's removing action, which ends with one more
+            // line break.
             feedback.push_str(if custom { "\n\n\n\n" } else { "\n\n\n" });
-            text::won_text(self.score, self.game.max_score(), self.turns, &mut feedback);
+            text::score_notice(gained, &mut feedback);
+            if self.completed.iter().all(|c| *c) {
+                self.won = true;
+                out.won = true;
+                out.done = true;
+                out.intermediate_reward = 1;
+                text::won_text(self.score, self.game.max_score(), self.turns, &mut feedback);
+            }
         }
         out.feedback = feedback;
         out
@@ -324,7 +358,8 @@ impl Session {
     }
 
     /// The Inform side of an action: its report and the logic action it fires, if it succeeds;
-    /// `custom` marks TextWorld's own reports (they end with an extra line break).
+    /// `custom` marks the reports of Inform's removing action (TextWorld reads every `take` as
+    /// "removing it from"), which end with one more line break.
     fn act(&self, r: &Resolved) -> (String, Option<ActionInst>, bool) {
         let g = &*self.game;
         let w = &self.world;
@@ -429,7 +464,7 @@ impl Session {
                     return (
                         format!("You drop the {} on the ground.", name(x)),
                         self.bind(ids.drop, &[("o", x), ("r", room)]),
-                        true,
+                        false,
                     );
                 }
                 match w.location(x) {

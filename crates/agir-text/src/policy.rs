@@ -13,7 +13,7 @@ use crate::logic::Fact;
 use crate::state::{applicable, ground, ActionInst, World};
 
 /// Whether `seq` can be executed in order from `world` and ends with the quest won.
-pub fn wins(game: &Game, world: &World, seq: &[ActionInst]) -> bool {
+pub fn wins(game: &Game, world: &World, seq: &[ActionInst], win: &[Fact]) -> bool {
     let mut w = world.clone();
     for a in seq {
         let r = &game.rules[a.rule as usize];
@@ -22,16 +22,21 @@ pub fn wins(game: &Game, world: &World, seq: &[ActionInst]) -> bool {
         }
         w.apply(r, &a.args);
     }
-    game.quest.win.iter().all(|f| w.has(*f))
+    win.iter().all(|f| w.has(*f))
 }
 
-fn compress_once(game: &Game, world: &World, p: &[ActionInst]) -> Option<Vec<ActionInst>> {
+fn compress_once(
+    game: &Game,
+    world: &World,
+    p: &[ActionInst],
+    win: &[Fact],
+) -> Option<Vec<ActionInst>> {
     // TextWorld's loop runs over the policy plus the quest's trigger; the trigger always stays.
     let n = p.len() + 1;
     for j in 0..n {
         for i in ((j + 1)..n).rev() {
             let shorter: Vec<ActionInst> = p[..j].iter().chain(&p[i..]).copied().collect();
-            if wins(game, world, &shorter) {
+            if wins(game, world, &shorter, win) {
                 return Some(shorter);
             }
         }
@@ -68,14 +73,14 @@ fn reverse_of(game: &Game, done: &ActionInst, before: &World, after: &World) -> 
 }
 
 /// A shortest winning sequence from `world`, if any (breadth-first over fact sets).
-pub fn plan(game: &Game, world: &World) -> Option<Vec<ActionInst>> {
+pub fn plan(game: &Game, world: &World, win: &[Fact]) -> Option<Vec<ActionInst>> {
     let mut seen: HashSet<Vec<Fact>> = HashSet::new();
     let mut queue: VecDeque<(World, Vec<ActionInst>)> = VecDeque::new();
     seen.insert(world.facts().to_vec());
     queue.push_back((world.clone(), Vec::new()));
     let mut acts = Vec::new();
     while let Some((w, path)) = queue.pop_front() {
-        if game.quest.win.iter().all(|f| w.has(*f)) {
+        if win.iter().all(|f| w.has(*f)) {
             return Some(path);
         }
         if path.len() >= 32 || seen.len() > 200_000 {
@@ -98,15 +103,17 @@ pub fn plan(game: &Game, world: &World) -> Option<Vec<ActionInst>> {
 /// The tracked winning policy.
 #[derive(Clone, Debug)]
 pub struct Policy {
+    quest: usize,
     actions: Vec<ActionInst>,
     winnable: bool,
 }
 
 impl Policy {
-    /// The quest's own actions.
-    pub fn new(game: &Game) -> Policy {
+    /// Quest `quest`'s own actions.
+    pub fn new(game: &Game, quest: usize) -> Policy {
         Policy {
-            actions: game.quest.actions.clone(),
+            quest,
+            actions: game.quests[quest].actions.clone(),
             winnable: true,
         }
     }
@@ -114,6 +121,11 @@ impl Policy {
     /// The remaining actions (empty once won or unfinishable).
     pub fn actions(&self) -> &[ActionInst] {
         &self.actions
+    }
+
+    /// Marks the quest done: nothing left to do.
+    pub fn complete(&mut self) {
+        self.actions.clear();
     }
 
     /// Whether the quest can still be finished.
@@ -126,12 +138,13 @@ impl Policy {
         if !self.winnable {
             return;
         }
-        if game.quest.win.iter().all(|f| after.has(*f)) {
+        let win = &game.quests[self.quest].win;
+        if win.iter().all(|f| after.has(*f)) {
             self.actions.clear();
             return;
         }
         let mut compressed = false;
-        while let Some(p) = compress_once(game, after, &self.actions) {
+        while let Some(p) = compress_once(game, after, &self.actions, win) {
             self.actions = p;
             compressed = true;
         }
@@ -143,7 +156,7 @@ impl Policy {
                     r.pre.iter().any(|x| add.contains(&ground(x, &a.args)))
                 };
                 let at = self.actions.iter().position(needs);
-                let trigger_needs = game.quest.win.iter().any(|f| add.contains(f));
+                let trigger_needs = win.iter().any(|f| add.contains(f));
                 match at {
                     Some(i) => self.actions.insert(i, rev),
                     None if trigger_needs => self.actions.push(rev),
@@ -151,8 +164,8 @@ impl Policy {
                 }
             }
         }
-        if !wins(game, after, &self.actions) {
-            match plan(game, after) {
+        if !wins(game, after, &self.actions, win) {
+            match plan(game, after, win) {
                 Some(p) => self.actions = p,
                 None => {
                     self.actions.clear();

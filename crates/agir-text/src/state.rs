@@ -157,6 +157,14 @@ fn search(
         return found(b);
     };
     let n = atom.pred.arity();
+    // All arguments bound: a lookup, not a scan.
+    if (0..n).all(|i| b[atom.args[i] as usize] != NONE) {
+        let f = ground(atom, &b[..]);
+        if facts.binary_search(&f).is_ok() {
+            return search(rule, depth + 1, facts, types, b, found);
+        }
+        return true;
+    }
     for f in pred_range(facts, atom.pred) {
         let saved = *b;
         let mut ok = true;

@@ -263,7 +263,7 @@ fn title_case(s: &str, out: &mut String) {
         } else {
             out.push(ch);
         }
-        up = ch == ' ';
+        up = ch == ' ' || ch == '-';
     }
 }
 
@@ -319,9 +319,29 @@ pub fn examine(game: &Game, world: &World, e: EntityId, out: &mut String) {
     }
 }
 
-/// The text after the action report when the game is won.
+/// `Your score has just gone up by one point.` (Inform's notification, in words).
+pub fn score_notice(delta: i64, out: &mut String) {
+    const WORDS: [&str; 13] = [
+        "zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+        "eleven", "twelve",
+    ];
+    let n = delta.unsigned_abs() as usize;
+    let words = WORDS
+        .get(n)
+        .map(|w| w.to_string())
+        .unwrap_or_else(|| n.to_string());
+    if delta > 0 {
+        out.push_str("Your score has just gone up by ");
+    } else {
+        out.push_str("Your score changed by ");
+    }
+    out.push_str(&words);
+    out.push_str(if n == 1 { " point." } else { " points." });
+}
+
+/// The text after the score notification when the game is won.
 pub fn won_text(score: i64, max_score: i64, turns: u32, out: &mut String) {
-    out.push_str("Your score has just gone up by one point.\n\n\n");
+    out.push_str("\n\n\n");
     out.push_str(THE_END);
     out.push_str(&format!(
         "\n\nYou scored {score} out of a possible {max_score}, in {turns} turns.\n\n\n"

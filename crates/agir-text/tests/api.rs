@@ -1,0 +1,189 @@
+//! The engine's public API: loading (and refusing) games, the game's command spaces, parsing,
+//! stepping, cloning.
+
+use std::sync::Arc;
+
+use agir_text::{Game, GameError, Session};
+
+const G1: &str = include_str!("../conformance/textworld/g1.game.json");
+const G3: &str = include_str!("../conformance/textworld/g3.game.json");
+
+fn meta(name: &str) -> serde_json::Value {
+    let path = format!(
+        "{}/conformance/textworld/{name}.meta.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn strings(v: &serde_json::Value) -> Vec<String> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn command_spaces_are_textworlds() {
+    for name in ["g1", "g2", "g3"] {
+        let path = format!(
+            "{}/conformance/textworld/{name}.game.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let game = Game::load(&path).unwrap();
+        let m = meta(name);
+        assert_eq!(
+            game.possible_admissible_commands(),
+            strings(&m["possible_admissible_commands"]),
+            "{name}"
+        );
+        assert_eq!(
+            game.command_templates(),
+            strings(&m["command_templates"]),
+            "{name}"
+        );
+        assert_eq!(game.verbs(), strings(&m["verbs"]), "{name}");
+        assert_eq!(
+            game.walkthrough(),
+            strings(&m["walkthrough"]).as_slice(),
+            "{name}"
+        );
+        assert_eq!(game.objective(), m["objective"].as_str().unwrap(), "{name}");
+        let mut entities: Vec<String> =
+            game.objects_names().iter().map(|s| s.to_string()).collect();
+        entities.extend(["north", "south", "east", "west"].map(String::from));
+        assert_eq!(entities, strings(&m["entities"]), "{name}");
+    }
+}
+
+#[test]
+fn bad_games_are_refused_with_the_reason() {
+    let e = Game::from_json_str("{\"hello\": 1}").unwrap_err();
+    assert!(
+        matches!(e, GameError::Json(_)) && e.to_string().contains("tw-make"),
+        "{e}"
+    );
+
+    let unknown = G1.replacen("\"name\": \"o_1\"", "\"name\": \"o_9\"", 1);
+    let e = Game::from_json_str(&unknown).unwrap_err().to_string();
+    assert!(e.contains("`o_9`") && e.contains("infos"), "{e}");
+
+    let rule = G1.replacen(
+        "eat :: in(f, I) -> eaten(f);",
+        "eat :: in(f, I) -> eaten(f) & edible(f);",
+        1,
+    );
+    assert_ne!(rule, G1);
+    let e = Game::from_json_str(&rule).unwrap_err().to_string();
+    assert!(
+        e.contains("does not implement") && e.contains("eat :: in(f, I) -> eaten(f) & edible(f)"),
+        "{e}"
+    );
+
+    let text = G1.replacen("[if open]", "[if lit]", 1);
+    let e = Game::from_json_str(&text).unwrap_err().to_string();
+    assert!(
+        e.contains("unsupported text substitution `[if lit]`"),
+        "{e}"
+    );
+
+    let e = Game::load("/nonexistent/game.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot read /nonexistent/game.json"), "{e}");
+}
+
+#[test]
+fn the_walkthrough_wins_and_the_game_then_waits_for_an_answer() {
+    let game = Arc::new(Game::from_json_str(G3).unwrap());
+    let mut s = Session::new(game.clone());
+    s.reset();
+    let n = game.walkthrough().len();
+    for (i, cmd) in game.walkthrough().iter().enumerate() {
+        let o = s.step(cmd);
+        assert!(
+            o.turn_taken && o.logic_action.is_some(),
+            "{cmd}: {}",
+            o.feedback
+        );
+        assert_eq!(o.intermediate_reward, 1, "{cmd}");
+        assert_eq!(o.won, i + 1 == n);
+        assert_eq!(s.policy_commands().len(), n - i - 1);
+    }
+    assert_eq!((s.score(), s.moves(), s.turns()), (1, 4, 5));
+    let o = s.step("look");
+    assert!(
+        o.done
+            && !o.turn_taken
+            && o.feedback
+                .starts_with("Please give one of the answers above.")
+    );
+}
+
+#[test]
+fn parser_errors_take_no_turn_and_failed_actions_do() {
+    let game = Arc::new(Game::from_json_str(G1).unwrap());
+    let mut s = Session::new(game);
+    s.reset();
+    let o = s.step("dance");
+    assert_eq!(
+        (o.feedback.as_str(), o.turn_taken),
+        ("That's not a verb I recognise.", false)
+    );
+    let o = s.step("");
+    assert_eq!(o.feedback, "I beg your pardon?");
+    let o = s.step("open locker"); // in another room
+    assert_eq!(
+        (o.feedback.as_str(), o.turn_taken),
+        ("You can't see any such thing.", false)
+    );
+    assert_eq!(s.turns(), 1);
+    let o = s.step("go north");
+    assert_eq!(
+        (o.feedback.as_str(), o.turn_taken),
+        ("You can't go that way.", true)
+    );
+    assert!(o.logic_action.is_none());
+    assert_eq!((s.turns(), s.moves()), (2, 0));
+}
+
+#[test]
+fn names_sharing_words_are_read_like_inform() {
+    // g3: "type X box" (in the room) and "type X latchkey" (locked in the chest).
+    let game = Arc::new(Game::from_json_str(G3).unwrap());
+    let mut s = Session::new(game);
+    s.reset();
+    assert_eq!(
+        s.step("examine type X latchkey").feedback,
+        "I only understood you as far as wanting to examine the type X box."
+    );
+    assert_eq!(
+        s.step("insert type X latchkey into chest").feedback,
+        "I didn't understand that sentence."
+    );
+    assert!(s
+        .step("examine TYPE x BOX")
+        .feedback
+        .starts_with("The type X box looks strong"));
+}
+
+#[test]
+fn pre_parsed_commands_step_like_text_and_clones_are_independent() {
+    let game = Arc::new(Game::from_json_str(G1).unwrap());
+    let mut a = Session::new(game.clone());
+    a.reset();
+    let take = game.parse("take key");
+    let mut b = a.clone();
+    let ob = b.step_parsed(&take);
+    let oa = a.clone().step("take key");
+    assert_eq!(oa, ob);
+    assert_eq!(ob.feedback, "You pick up the key from the ground.");
+    assert!(a.facts().contains(&"at(k_2, r_1)".to_string()));
+    assert!(b.facts().contains(&"in(k_2, I)".to_string()));
+    assert_eq!(b.inventory(), "You are carrying: a key and a passkey.");
+    assert_eq!(
+        game.action_string(&ob.logic_action.unwrap()),
+        "take(P, r_1, k_2, I)"
+    );
+}
