@@ -99,7 +99,7 @@ pub struct ParsedCommand {
 }
 
 /// A command whose nouns name things in scope.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Resolved {
     /// The action.
     pub verb: Verb,
@@ -109,6 +109,9 @@ pub struct Resolved {
     pub second: Option<EntityId>,
     /// `examine north` and the like.
     pub direction: Option<Dir>,
+    /// What Inform chose among equally good matches, printed in brackets before the answer:
+    /// `the passkey` or `the passkey into the box`.
+    pub inferred: Option<String>,
 }
 
 /// A parser error: Inform answers it without taking a turn.
@@ -255,12 +258,13 @@ fn grammar(verb: Verb) -> (bool, &'static [(&'static str, Verb)]) {
     }
 }
 
-/// The best match for a noun starting at `words[0]` among `scope`: (thing, words used).
-fn match_noun(
+/// The things in `scope` matching the most consecutive words from `words[0]` (all of them when
+/// several tie), and how many words they match.
+fn candidates(
     game: &Game,
     words: &[Word],
     scope: &[EntityId],
-) -> Result<(EntityId, usize), ParseError> {
+) -> Result<(Vec<EntityId>, usize), ParseError> {
     let mut best = 0usize;
     let mut which: Vec<EntityId> = Vec::new();
     for &e in scope {
@@ -277,10 +281,86 @@ fn match_noun(
             which.push(e);
         }
     }
-    match which.len() {
-        0 => Err(ParseError::CantSee),
-        1 => Ok((which[0], best)),
-        _ => Err(ParseError::WhichOne(which)),
+    if which.is_empty() {
+        Err(ParseError::CantSee)
+    } else {
+        Ok((which, best))
+    }
+}
+
+/// Which things a grammar token prefers (Inform's `[something preferably held]`, and its
+/// "very unlikely to mean taking what's already carried" rule).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Prefer {
+    Any,
+    Held,
+    NotHeld,
+}
+
+/// Inform's choice among things that match equally well: the token's preference first, then
+/// TextWorld's "does the player mean" rule (a thing whose printed name appears in the command,
+/// compared case-sensitively, is likely). `likely` is `None` when that rule cannot decide.
+fn choose(
+    game: &Game,
+    world: &World,
+    mut cands: Vec<EntityId>,
+    prefer: Prefer,
+    likely: Option<&dyn Fn(EntityId) -> bool>,
+) -> Result<(EntityId, bool), ParseError> {
+    if cands.len() == 1 {
+        return Ok((cands[0], false));
+    }
+    let inv = game.inventory_entity();
+    let held = |e: &EntityId| world.holds(Pred::In, *e, inv);
+    match prefer {
+        Prefer::Held if cands.iter().any(held) => cands.retain(held),
+        Prefer::NotHeld if cands.iter().any(|e| !held(e)) => cands.retain(|e| !held(e)),
+        _ => {}
+    }
+    if cands.len() > 1 {
+        if let Some(l) = likely {
+            if cands.iter().any(|e| l(*e)) {
+                cands.retain(|e| l(*e));
+            }
+        }
+    }
+    if cands.len() == 1 {
+        Ok((cands[0], true))
+    } else {
+        Err(ParseError::WhichOne(cands))
+    }
+}
+
+/// The best match for a noun (no preference): (thing, words used).
+fn match_noun(
+    game: &Game,
+    words: &[Word],
+    scope: &[EntityId],
+) -> Result<(EntityId, usize), ParseError> {
+    let (c, used) = candidates(game, words, scope)?;
+    if c.len() == 1 {
+        Ok((c[0], used))
+    } else {
+        Err(ParseError::WhichOne(c))
+    }
+}
+
+/// Whether the command, as typed (lower case), contains a thing's printed name.
+fn in_command(game: &Game, cmd: &ParsedCommand, e: EntityId) -> bool {
+    let mut text = cmd.verb_word.clone();
+    for w in &cmd.words {
+        text.push(' ');
+        text.push_str(&w.text);
+    }
+    text.contains(game.name(e))
+}
+
+fn preference(verb: Verb, second: bool) -> Prefer {
+    match (verb, second) {
+        (Verb::Drop | Verb::Eat | Verb::Put | Verb::Insert, false) => Prefer::Held,
+        (Verb::Lock | Verb::Unlock, true) => Prefer::Held,
+        (Verb::Take, false) => Prefer::NotHeld,
+        _ => Prefer::Any,
     }
 }
 
@@ -296,6 +376,7 @@ pub fn resolve(
         noun: None,
         second: None,
         direction: None,
+        inferred: None,
     };
     match cmd.verb {
         Verb::Empty => return Err(ParseError::Pardon),
@@ -333,12 +414,21 @@ pub fn resolve(
         return resolve_take(game, cmd, world, scope);
     }
     let (one_noun, preps) = grammar(cmd.verb);
-    let (noun, used) = match_noun(game, words, scope)?;
+    let (cands, used) = candidates(game, words, scope)?;
     let rest = &words[used..];
+    let likely1 = |e: EntityId| in_command(game, cmd, e);
     if rest.is_empty() {
+        let (noun, inferred) = choose(
+            game,
+            world,
+            cands,
+            preference(cmd.verb, false),
+            Some(&likely1),
+        )?;
         if one_noun {
             return Ok(Resolved {
                 noun: Some(noun),
+                inferred: inferred.then(|| format!("the {}", game.name(noun))),
                 ..plain(cmd.verb)
             });
         }
@@ -349,7 +439,15 @@ pub fn resolve(
             preps.first().map(|p| p.0).unwrap_or("with")
         )));
     }
-    let Some(&(prep, verb)) = preps.iter().find(|p| p.0 == rest[0].text) else {
+    let prep = preps.iter().find(|p| p.0 == rest[0].text).copied();
+    let Some((prep, verb)) = prep else {
+        let (noun, _) = choose(
+            game,
+            world,
+            cands,
+            preference(cmd.verb, false),
+            Some(&likely1),
+        )?;
         return Err(if one_noun {
             ParseError::OnlyUnderstood(format!("{} the {}", cmd.verb_word, game.name(noun)))
         } else {
@@ -358,6 +456,7 @@ pub fn resolve(
     };
     let after = &rest[1..];
     if after.is_empty() {
+        let (noun, _) = choose(game, world, cands, preference(verb, false), None)?;
         return Err(ParseError::Missing(format!(
             "What do you want to {} the {} {}?",
             cmd.verb_word,
@@ -365,7 +464,25 @@ pub fn resolve(
             prep
         )));
     }
-    let (second, used2) = match_noun(game, after, scope)?;
+    // Among equally good first nouns, "does the player mean" (both printed names in the
+    // command: very likely) comes first, then the token's preference; it needs the second noun.
+    let second_cands = candidates(game, after, scope);
+    let inferred1 = cands.len() > 1;
+    let mut c1 = cands;
+    if inferred1 {
+        if let Ok((c2, _)) = &second_cands {
+            if c2.len() == 1 {
+                let both = |e: EntityId| in_command(game, cmd, e) && in_command(game, cmd, c2[0]);
+                if c1.iter().any(|e| both(*e)) {
+                    c1.retain(|e| both(*e));
+                }
+            }
+        }
+    }
+    let (noun, _) = choose(game, world, c1, preference(verb, false), None)?;
+    let (c2, used2) = second_cands?;
+    let likely2 = |e: EntityId| in_command(game, cmd, e) && in_command(game, cmd, noun);
+    let (second, inferred2) = choose(game, world, c2, preference(verb, true), Some(&likely2))?;
     if used2 < after.len() {
         return Err(ParseError::OnlyUnderstood(format!(
             "{} the {} {} the {}",
@@ -375,11 +492,24 @@ pub fn resolve(
             game.name(second)
         )));
     }
+    let inferred = if inferred1 {
+        Some(format!(
+            "the {} {} the {}",
+            game.name(noun),
+            prep,
+            game.name(second)
+        ))
+    } else if inferred2 {
+        Some(format!("the {}", game.name(second)))
+    } else {
+        None
+    };
     Ok(Resolved {
         verb,
         noun: Some(noun),
         second: Some(second),
         direction: None,
+        inferred,
     })
 }
 
@@ -403,17 +533,27 @@ fn resolve_take(
     scope: &[EntityId],
 ) -> Result<Resolved, ParseError> {
     let words = &cmd.words;
-    let plain = |noun, second| Resolved {
+    let plain = |noun, second, inferred| Resolved {
         verb: Verb::Take,
         noun,
         second,
         direction: None,
+        inferred,
     };
+    let likely = |e: EntityId| in_command(game, cmd, e);
     // Line 1: take [things].
-    let line1 = match match_noun(game, words, scope) {
+    let line1 = match candidates(game, words, scope).and_then(|(c, used)| {
+        choose(game, world, c, Prefer::NotHeld, Some(&likely)).map(|(n, inf)| (n, used, inf))
+    }) {
         Err(e) => Err(e),
-        Ok((n, used)) if used == words.len() => return Ok(plain(Some(n), None)),
-        Ok((n, _)) => Err(ParseError::OnlyUnderstood(format!(
+        Ok((n, used, inf)) if used == words.len() => {
+            return Ok(plain(
+                Some(n),
+                None,
+                inf.then(|| format!("the {}", game.name(n))),
+            ))
+        }
+        Ok((n, _, _)) => Err(ParseError::OnlyUnderstood(format!(
             "{} the {}",
             cmd.verb_word,
             game.name(n)
@@ -454,7 +594,7 @@ fn resolve_take(
                 game.name(second)
             )));
         }
-        Ok(plain(Some(n), Some(second)))
+        Ok(plain(Some(n), Some(second), None))
     })();
     match (line1, line2) {
         (_, Ok(r)) => Ok(r),

@@ -293,7 +293,11 @@ impl Session {
         };
         out.turn_taken = true;
         self.turns += 1;
-        let (mut feedback, action, custom) = self.act(&r);
+        let (report, action, custom) = self.act(&r);
+        let mut feedback = match &r.inferred {
+            Some(what) => format!("({what})\n{report}"),
+            None => report,
+        };
         if let Some(a) = action {
             let before = self.world.clone();
             let game = self.game.clone();
