@@ -276,3 +276,87 @@ fn train_writes_a_run_that_eval_reads_back() {
     ]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("gamma must be in [0, 1]"));
 }
+
+#[test]
+fn conformance_textworld_replays_the_shipped_games() {
+    let o = agir(&["conformance", "textworld"]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{out}");
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("PASS")).count(),
+        5,
+        "{out}"
+    );
+    assert!(
+        out.contains("PASS  g1 (60 steps, 17287 probes; text exact)"),
+        "{out}"
+    );
+    assert_eq!(out.lines().last(), Some("5 passed, 0 failed"));
+}
+
+#[test]
+fn conformance_textworld_fails_on_logic_differences_and_reports_bad_files() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../agir-text/conformance/textworld");
+    let work = tmp("textworld");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::copy(dir.join("g1.game.json"), work.join("g1.game.json")).unwrap();
+    let trace = std::fs::read_to_string(dir.join("g1.trace.jsonl")).unwrap();
+    // Step 10's facts say the player did not move; its feedback has a typo.
+    let altered: Vec<String> = trace
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            if v["step"] == 10 {
+                v["facts"][0] = serde_json::json!("at(P, r_1)");
+                v["feedback"] = serde_json::json!("-= Spare Rooom =-");
+            }
+            v.to_string()
+        })
+        .collect();
+    std::fs::write(work.join("g1.trace.jsonl"), altered.join("\n")).unwrap();
+    std::fs::write(work.join("bad.game.json"), "{\"hello\": 1}").unwrap();
+    std::fs::write(work.join("bad.trace.jsonl"), "{}").unwrap();
+    let not_trace = tmp("notes.txt");
+    std::fs::write(&not_trace, "hello").unwrap();
+    let good = dir.join("g2.trace.jsonl");
+    let o = agir(&[
+        "conformance",
+        "textworld",
+        good.to_str().unwrap(),
+        work.to_str().unwrap(),
+        not_trace.to_str().unwrap(),
+        "/nonexistent/g9.game.json",
+    ]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(
+        lines[0].starts_with("PASS") && lines[0].contains("g2.game.json"),
+        "{out}"
+    );
+    assert!(
+        lines[1].starts_with("ERROR") && lines[1].contains("not a tw-make game JSON"),
+        "{out}"
+    );
+    assert!(
+        lines[2].starts_with("FAIL")
+            && lines[2].contains("logic differences: facts 1")
+            && lines[2].contains("text differences: feedback 1"),
+        "{out}"
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("facts at step 10 (go south)")),
+        "{out}"
+    );
+    assert!(
+        out.contains("ERROR") && out.contains("notes.txt: not a TextWorld game or trace"),
+        "{out}"
+    );
+    assert!(
+        out.contains("ERROR /nonexistent/g9.game.json: cannot read"),
+        "{out}"
+    );
+    assert_eq!(lines.last(), Some(&"1 passed, 4 failed"));
+}
