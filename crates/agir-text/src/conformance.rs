@@ -60,6 +60,9 @@ pub struct TraceLine {
     pub facts: Vec<String>,
 }
 
+/// One probe outcome: `[feedback string id, score delta, won (0/1), logic action or null]`.
+pub type ProbeRow = (usize, i64, i64, Option<String>);
+
 /// A `.probes.json.gz`: for every pre-step state, the outcome of each probe command.
 #[derive(Clone, Debug, Deserialize)]
 pub struct Probes {
@@ -69,7 +72,7 @@ pub struct Probes {
     pub strings: Vec<String>,
     /// `states[i][j]`: `[feedback id, score delta, won, logic action]` of command j from the
     /// state after trace line i.
-    pub states: Vec<Vec<(usize, i64, i64, Option<String>)>>,
+    pub states: Vec<Vec<ProbeRow>>,
 }
 
 /// Why a conformance case could not be replayed.

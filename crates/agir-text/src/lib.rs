@@ -15,7 +15,8 @@
 //! - [`text`]: descriptions, messages, Inform text substitutions;
 //! - [`policy`]: the quest's winning policy and intermediate reward;
 //! - [`play`]: [`Session`], one episode: reset, step, infos;
-//! - [`conformance`]: replay of traces recorded from TextWorld.
+//! - [`conformance`]: replay of traces recorded from TextWorld (results and known deviations in
+//!   `CONFORMANCE.md`).
 //!
 //! ```
 //! use std::sync::Arc;
