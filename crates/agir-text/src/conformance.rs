@@ -60,6 +60,9 @@ pub struct TraceLine {
     pub facts: Vec<String>,
 }
 
+/// One probe outcome: `[feedback string id, score delta, won (0/1), logic action or null]`.
+pub type ProbeRow = (usize, i64, i64, Option<String>);
+
 /// A `.probes.json.gz`: for every pre-step state, the outcome of each probe command.
 #[derive(Clone, Debug, Deserialize)]
 pub struct Probes {
@@ -69,7 +72,7 @@ pub struct Probes {
     pub strings: Vec<String>,
     /// `states[i][j]`: `[feedback id, score delta, won, logic action]` of command j from the
     /// state after trace line i.
-    pub states: Vec<Vec<(usize, i64, i64, Option<String>)>>,
+    pub states: Vec<Vec<ProbeRow>>,
 }
 
 /// Why a conformance case could not be replayed.
@@ -231,7 +234,7 @@ pub fn load(game_path: &Path) -> Result<Case, TraceError> {
     })
 }
 
-/// The cases shipped in the crate (recorded from TextWorld 1.7.0, seeds 1-3).
+/// The cases shipped in the crate (recorded from TextWorld 1.7.0, seeds 1-5).
 pub fn shipped() -> Vec<(&'static str, &'static str, &'static str, &'static [u8])> {
     macro_rules! case {
         ($n:literal) => {
@@ -244,7 +247,13 @@ pub fn shipped() -> Vec<(&'static str, &'static str, &'static str, &'static [u8]
             )
         };
     }
-    vec![case!("g1"), case!("g2"), case!("g3")]
+    vec![
+        case!("g1"),
+        case!("g2"),
+        case!("g3"),
+        case!("g4"),
+        case!("g5"),
+    ]
 }
 
 /// Builds a case from in-memory texts.
