@@ -86,7 +86,8 @@ pub struct TextEnv {
     session: Session,
     steps: u32,
     before: Vec<crate::logic::Fact>,
-    admissible_before: Vec<String>,
+    admissible_before: Vec<crate::ActionInst>,
+    admissible_after: Vec<crate::ActionInst>,
     admissible_unchanged: bool,
     last_feedback: String,
 }
@@ -145,6 +146,7 @@ impl TextEnv {
             steps: 0,
             before: Vec::new(),
             admissible_before: Vec::new(),
+            admissible_after: Vec::new(),
             admissible_unchanged: false,
             last_feedback: String::new(),
         })
@@ -175,8 +177,8 @@ impl TextEnv {
         &self.last_feedback
     }
 
-    /// Whether the admissible commands were the same after the last step as before it (the
-    /// authors' feedback signal; see the module documentation).
+    /// Whether the admissible commands (as rule instances) were the same after the last step as
+    /// before it (the authors' feedback signal; see the module documentation).
     pub fn admissible_unchanged(&self) -> bool {
         self.admissible_unchanged
     }
@@ -247,11 +249,16 @@ impl Env for TextEnv {
         self.check_action(action)?;
         self.before.clear();
         self.before.extend_from_slice(self.session.world().facts());
-        self.admissible_before = self.session.admissible_commands();
+        self.session
+            .admissible_actions_into(&mut self.admissible_before);
+        self.admissible_before.sort_unstable();
         let out = self.session.step_parsed(&self.parsed[*action as usize]);
         self.steps += 1;
         let effective = self.session.world().facts() != self.before.as_slice();
-        self.admissible_unchanged = self.session.admissible_commands() == self.admissible_before;
+        self.session
+            .admissible_actions_into(&mut self.admissible_after);
+        self.admissible_after.sort_unstable();
+        self.admissible_unchanged = self.admissible_after == self.admissible_before;
         let reward = match self.cfg.reward {
             RewardKind::Intermediate => f64::from(out.intermediate_reward),
             RewardKind::Score => out.reward as f64,

@@ -159,6 +159,12 @@ impl Session {
         admissible_commands(&self.game, &self.world)
     }
 
+    /// The applicable rule instances into `out` (cleared first; no allocation once `out` has
+    /// grown).
+    pub fn admissible_actions_into(&self, out: &mut Vec<ActionInst>) {
+        applicable_actions(&self.game, &self.world, out);
+    }
+
     /// The applicable rule instances (what the admissible commands are made of).
     pub fn admissible_actions(&self) -> Vec<ActionInst> {
         let mut v = Vec::new();
@@ -193,9 +199,14 @@ impl Session {
     /// dependency trees).
     pub fn policy(&self) -> Vec<ActionInst> {
         let mut out: Vec<ActionInst> = Vec::new();
-        for a in self.policies.iter().flat_map(|p| p.actions().iter()) {
-            if !out.contains(a) {
-                out.push(*a);
+        for p in &self.policies {
+            // Only what earlier quests already hold is shared: a quest that repeats an action
+            // (`go north`, back, `go north` again) keeps every occurrence.
+            let shared = out.len();
+            for a in p.actions() {
+                if !out[..shared].contains(a) {
+                    out.push(*a);
+                }
             }
         }
         out

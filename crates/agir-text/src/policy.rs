@@ -72,6 +72,33 @@ fn reverse_of(game: &Game, done: &ActionInst, before: &World, after: &World) -> 
         })
 }
 
+/// Whether every fact of `win` can be reached from `world` when rules never delete facts (the
+/// delete relaxation). The test is sound: `false` means no plan exists, which saves the
+/// planner from exhausting the state space after, say, the quest's food was eaten.
+pub fn relaxed_reachable(game: &Game, world: &World, win: &[Fact]) -> bool {
+    let n = game.entities().len();
+    let mut facts: Vec<Fact> = world.facts().to_vec();
+    let mut acts = Vec::new();
+    loop {
+        if win.iter().all(|f| facts.binary_search(f).is_ok()) {
+            return true;
+        }
+        let w = World::new(facts.clone(), n);
+        applicable_actions(game, &w, &mut acts);
+        let before = facts.len();
+        for a in &acts {
+            for atom in &game.rules[a.rule as usize].post {
+                facts.push(ground(atom, &a.args));
+            }
+        }
+        facts.sort_unstable();
+        facts.dedup();
+        if facts.len() == before {
+            return false;
+        }
+    }
+}
+
 /// A shortest winning sequence from `world`, if any (breadth-first over fact sets).
 pub fn plan(game: &Game, world: &World, win: &[Fact]) -> Option<Vec<ActionInst>> {
     let mut seen: HashSet<Vec<Fact>> = HashSet::new();
@@ -165,7 +192,12 @@ impl Policy {
             }
         }
         if !wins(game, after, &self.actions, win) {
-            match plan(game, after, win) {
+            let planned = if relaxed_reachable(game, after, win) {
+                plan(game, after, win)
+            } else {
+                None
+            };
+            match planned {
                 Some(p) => self.actions = p,
                 None => {
                     self.actions.clear();

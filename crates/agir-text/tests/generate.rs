@@ -175,7 +175,7 @@ fn doors() {
         {
             locked_doors += 1;
         }
-        if game.quest().actions.iter().any(|a| {
+        if game.quests()[0].actions.iter().any(|a| {
             let r = &game.rules()[a.rule as usize].name;
             r.ends_with("/d")
         }) {
@@ -288,7 +288,7 @@ fn stats() {
                     if g.walkthrough().iter().any(|c| is_two_object(c)) {
                         two += 1;
                     }
-                    for a in &g.quest().actions {
+                    for a in &g.quests()[0].actions {
                         *uses
                             .entry(g.rules()[a.rule as usize].name.clone())
                             .or_default() += 1;
