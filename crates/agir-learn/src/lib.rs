@@ -8,6 +8,7 @@
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
 //! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
 //! - [`optim`]: RMSprop and Adam, learning-rate schedules, global-norm gradient clipping.
+//! - [`returns`]: V-trace (IMPALA) and GAE as pure functions over time-indexed slices.
 //! - [`replay`]: experience replay, uniform and prioritised (sum-tree), n-step returns, frame
 //!   stacks stored without duplicated frames.
 //! - [`metrics`]: per-run `metrics.csv` with stable namespaced columns, resumable without
@@ -27,4 +28,5 @@ pub mod optim;
 pub mod plot;
 pub mod progress;
 pub mod replay;
+pub mod returns;
 pub mod summary;
