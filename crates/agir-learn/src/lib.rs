@@ -5,6 +5,8 @@
 //!
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
+//! - [`intrinsic`]: intrinsic rewards behind one interface: DoWhaM (thesis 3.4), COUNT, RND,
+//!   RIDE.
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
 //! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
 //! - [`optim`]: RMSprop and Adam, learning-rate schedules, global-norm gradient clipping.
@@ -21,6 +23,7 @@
 
 pub mod checkpoint;
 pub mod dqn;
+pub mod intrinsic;
 pub mod losses;
 pub mod metrics;
 pub mod nn;

@@ -1,9 +1,10 @@
-//! Networks on burn's `flex` CPU backend: the MiniGrid convolutional encoder, MLP and dueling
-//! heads, and the helpers that turn environment observations into tensors.
+//! Networks on burn's `flex` CPU backend: the MiniGrid convolutional encoders (DQN's and the
+//! RIDE/TorchBeast torso), MLP and dueling heads, and the helpers that turn environment observations into tensors.
 
 mod attention;
 mod encoder;
 mod heads;
+mod minigrid;
 mod recurrent;
 
 pub use attention::{AttentionPooling, AttentionPoolingConfig};
@@ -12,6 +13,7 @@ pub use attention::{AttentionPooling, AttentionPoolingConfig};
 pub use burn::nn::{Embedding, EmbeddingConfig};
 pub use encoder::{GridEncoder, GridEncoderConfig};
 pub use heads::{DuelingHead, Mlp, MlpConfig, QHead};
+pub use minigrid::{MinigridConv, MinigridConvConfig};
 pub use recurrent::{
     reset_rows, GruCell, LstmCell, LstmState, RecurrentConfig, SequenceEncoder,
     SequenceEncoderConfig,
@@ -65,4 +67,16 @@ pub fn grid_batch(
 /// The values of a float tensor, as a vector.
 pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec::<f32>().unwrap_or_default()
+}
+
+/// Serialises seeded initialisations: burn's `flex` backend draws every random tensor from one
+/// process-wide generator, so two threads seeding and initialising at once would interleave
+/// their draws. Seeds the backend with `seed` and runs `init` while holding a process-wide lock,
+/// so the same seed always gives the same parameters whatever else runs.
+pub fn seeded<T>(seed: u64, init: impl FnOnce(&Device) -> T) -> T {
+    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = INIT.lock().unwrap_or_else(|e| e.into_inner());
+    let device = cpu(true);
+    device.seed(seed);
+    init(&device)
 }

@@ -1,0 +1,179 @@
+//! The small networks and the training plumbing the learnt bonuses share.
+
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::activation::relu;
+use burn::tensor::{Device, Tensor};
+
+use crate::nn::{grid_batch, MinigridConv, MinigridConvConfig};
+use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
+
+/// The RIDE/TorchBeast conv torso followed by linear layers (ReLU between them): a 7x7x3 view
+/// to a `sizes.last()`-dimensional embedding.
+#[derive(Module, Debug)]
+pub(crate) struct ObsNet {
+    conv: MinigridConv,
+    fcs: Vec<Linear>,
+}
+
+impl ObsNet {
+    /// A net over `view x view x 3` views through hidden widths `hidden` to `out` features.
+    pub(crate) fn new(view: usize, hidden: &[usize], out: usize, device: &Device) -> ObsNet {
+        let conv_cfg = MinigridConvConfig {
+            view,
+            ..MinigridConvConfig::default()
+        };
+        let mut sizes = vec![conv_cfg.output_dim()];
+        sizes.extend_from_slice(hidden);
+        sizes.push(out);
+        ObsNet {
+            conv: conv_cfg.init(device),
+            fcs: sizes
+                .windows(2)
+                .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+                .collect(),
+        }
+    }
+
+    /// `n` views (u8, `[n, V, V, 3]`) to `[n, out]`.
+    pub(crate) fn forward_bytes(
+        &self,
+        obs: &[u8],
+        n: usize,
+        view: usize,
+        device: &Device,
+    ) -> Tensor<2> {
+        let mut x = self.conv.forward(grid_batch(obs, n, 1, view, device));
+        let last = self.fcs.len().saturating_sub(1);
+        for (i, l) in self.fcs.iter().enumerate() {
+            x = l.forward(x);
+            if i < last {
+                x = relu(x);
+            }
+        }
+        x
+    }
+}
+
+/// One gradient step on `module` with global-norm clipping.
+pub(crate) fn step<M: Module>(
+    optim: &mut ModuleOptimizer,
+    module: M,
+    loss: Tensor<1>,
+    lr: f64,
+    grad_clip: f32,
+) -> M {
+    let mut grads = GradientsParams::from_grads(loss.backward(), &module);
+    clip_global_norm(&module, &mut grads, grad_clip);
+    optim.step(lr, module, grads)
+}
+
+/// The optimiser of a learnt bonus: RMSprop as the policy's (alpha 0.99, eps 1e-5, TorchBeast's
+/// defaults), gradients clipped by the learner.
+pub(crate) fn optimizer() -> ModuleOptimizer {
+    OptimizerConfig {
+        eps: 1e-5,
+        ..OptimizerConfig::default()
+    }
+    .build(0.0, ClipMode::Global)
+}
+
+/// A running mean and variance over batches (Chan et al.'s parallel update), for RND's reward
+/// normalisation.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunningStats {
+    /// Mean so far.
+    pub mean: f64,
+    /// Variance so far.
+    pub var: f64,
+    /// Values seen (as a float, as the update weighs batches).
+    pub count: f64,
+}
+
+impl Default for RunningStats {
+    fn default() -> Self {
+        RunningStats {
+            mean: 0.0,
+            var: 1.0,
+            count: 1e-4,
+        }
+    }
+}
+
+impl RunningStats {
+    /// Folds a batch of values in.
+    pub fn update(&mut self, xs: &[f32]) {
+        if xs.is_empty() {
+            return;
+        }
+        let n = xs.len() as f64;
+        let mean = xs.iter().map(|&x| f64::from(x)).sum::<f64>() / n;
+        let var = xs
+            .iter()
+            .map(|&x| (f64::from(x) - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        let total = self.count + n;
+        let delta = mean - self.mean;
+        let m2 = self.var * self.count + var * n + delta * delta * self.count * n / total;
+        self.mean += delta * n / total;
+        self.var = m2 / total;
+        self.count = total;
+    }
+
+    /// The standard deviation (at least 1e-8).
+    pub fn std(&self) -> f64 {
+        self.var.max(1e-16).sqrt()
+    }
+}
+
+/// Saves a training module and its optimiser as `name.bpk` and `name_optim.bin` in `dir`.
+pub(crate) fn save_trained<M: Module>(
+    module: &M,
+    optim: &ModuleOptimizer,
+    dir: &std::path::Path,
+    name: &str,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    module
+        .clone()
+        .save_file(dir.join(format!("{name}.bpk")))
+        .map_err(|e| format!("cannot save {name}: {e:?}"))?;
+    optim
+        .save(dir.join(format!("{name}_optim.bin")))
+        .map_err(|e| format!("cannot save the {name} optimiser: {e:?}"))
+}
+
+/// Loads what [`save_trained`] wrote into `module` and `optim`.
+pub(crate) fn load_trained<M: Module>(
+    module: &mut M,
+    optim: &mut ModuleOptimizer,
+    dir: &std::path::Path,
+    name: &str,
+) -> Result<(), String> {
+    *module = module
+        .clone()
+        .try_load_file(dir.join(format!("{name}.bpk")))
+        .map_err(|e| format!("cannot load {name}: {e:?}"))?;
+    let old = std::mem::replace(optim, optimizer());
+    *optim = old
+        .load(dir.join(format!("{name}_optim.bin")))
+        .map_err(|e| format!("cannot load the {name} optimiser: {e:?}"))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn running_stats_match_the_whole_sample() {
+        let mut s = RunningStats::default();
+        s.update(&[1.0, 2.0, 3.0]);
+        s.update(&[4.0, 5.0]);
+        // Mean 3, population variance 2 (up to the 1e-4 prior count).
+        assert!((s.mean - 3.0).abs() < 1e-3, "{s:?}");
+        assert!((s.var - 2.0).abs() < 1e-3, "{s:?}");
+    }
+}

@@ -1,0 +1,241 @@
+//! Random network distillation (Burda et al. 2019, "Exploration by Random Network
+//! Distillation", sec. 2.2): a predictor is trained to match a fixed, randomly initialised
+//! target network on the next observation; the prediction error `||f^(s') - f(s')||_2` is the
+//! bonus, high on observations the predictor has seen little of.
+//!
+//! The bonus is divided by the running standard deviation of the raw bonuses seen so far
+//! (Burda et al. normalise by the std of intrinsic *returns*; per-step normalisation is the
+//! simpler form and keeps `beta` comparable across runs). The predictor loss is weighted by
+//! `loss_coef` (0.1 in the RIDE code's RND baseline).
+
+use std::path::Path;
+
+use burn::module::Module;
+use burn::optim::ModuleOptimizer;
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+
+use super::nets::{self, ObsNet, RunningStats};
+use super::{IntrinsicError, IntrinsicLosses, IntrinsicReward, TransitionBatch};
+use crate::nn::{cpu, seeded, to_vec};
+
+/// RND's settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RndConfig {
+    /// beta, the weight of the bonus (0.1: the RIDE sweep).
+    pub coef: f32,
+    /// Size of the target's output.
+    pub embed: usize,
+    /// Learning rate of the predictor (1e-4 as the policy's).
+    pub lr: f64,
+    /// Weight of the predictor loss (0.1 in the RIDE code).
+    pub loss_coef: f32,
+    /// Divide the bonus by the running std of raw bonuses.
+    pub normalise: bool,
+    /// Global-norm gradient clipping of the predictor (40 as the policy's).
+    pub grad_clip: f32,
+}
+
+impl Default for RndConfig {
+    fn default() -> Self {
+        RndConfig {
+            coef: 0.1,
+            embed: 128,
+            lr: 1e-4,
+            loss_coef: 0.1,
+            normalise: true,
+            grad_clip: 40.0,
+        }
+    }
+}
+
+impl RndConfig {
+    /// Checks the values, saying which is wrong.
+    pub fn validate(&self) -> Result<(), IntrinsicError> {
+        if self.embed == 0
+            || !self.lr.is_finite()
+            || self.lr <= 0.0
+            || self.loss_coef.is_nan()
+            || self.loss_coef <= 0.0
+        {
+            return Err(IntrinsicError::Config(format!(
+                "rnd needs embed > 0, lr > 0 and loss_coef > 0, got {}, {}, {}",
+                self.embed, self.lr, self.loss_coef
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// RND: the fixed target, the trained predictor and the bonus statistics.
+pub struct Rnd {
+    cfg: RndConfig,
+    view: usize,
+    target: ObsNet,
+    predictor: ObsNet,
+    optim: ModuleOptimizer,
+    stats: RunningStats,
+    train_device: Device,
+    infer_device: Device,
+}
+
+impl Rnd {
+    /// Both networks initialised from `seed`, for `view x view x 3` observations.
+    pub fn new(cfg: RndConfig, view: usize, seed: u64) -> Result<Rnd, IntrinsicError> {
+        cfg.validate()?;
+        let train_device = cpu(true);
+        let infer_device = cpu(false);
+        // The target never trains: it lives on the device without autodiff.
+        let (target, predictor) = seeded(seed, |d| {
+            (
+                ObsNet::new(view, &[], cfg.embed, d).valid(),
+                ObsNet::new(view, &[cfg.embed], cfg.embed, d),
+            )
+        });
+        Ok(Rnd {
+            cfg,
+            view,
+            target,
+            predictor,
+            optim: nets::optimizer(),
+            stats: RunningStats::default(),
+            train_device,
+            infer_device,
+        })
+    }
+
+    /// The raw prediction errors `||f^(s') - f(s')||_2` of the batch's next observations.
+    pub fn prediction_errors(&self, batch: &TransitionBatch<'_>) -> Vec<f32> {
+        let n = batch.len();
+        let d = &self.infer_device;
+        let t = self.target.forward_bytes(batch.next_obs, n, self.view, d);
+        let p = self
+            .predictor
+            .valid()
+            .forward_bytes(batch.next_obs, n, self.view, d);
+        to_vec((p - t).powf_scalar(2.0).sum_dim(1).sqrt())
+    }
+}
+
+impl IntrinsicReward for Rnd {
+    fn name(&self) -> &'static str {
+        "rnd"
+    }
+
+    fn rewards(&mut self, batch: &TransitionBatch<'_>) -> Result<Vec<f32>, IntrinsicError> {
+        batch.check()?;
+        if batch.is_empty() {
+            return Ok(Vec::new());
+        }
+        let raw = self.prediction_errors(batch);
+        if !self.cfg.normalise {
+            return Ok(raw);
+        }
+        self.stats.update(&raw);
+        let std = self.stats.std() as f32;
+        Ok(raw.iter().map(|r| r / std).collect())
+    }
+
+    fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<IntrinsicLosses, IntrinsicError> {
+        batch.check()?;
+        if batch.is_empty() {
+            return Ok(IntrinsicLosses::default());
+        }
+        let n = batch.len();
+        let target = self
+            .target
+            .forward_bytes(batch.next_obs, n, self.view, &self.infer_device);
+        let target = burn::tensor::Tensor::from_data(target.into_data(), &self.train_device);
+        let pred = self
+            .predictor
+            .forward_bytes(batch.next_obs, n, self.view, &self.train_device);
+        let loss = (pred - target).powf_scalar(2.0).sum_dim(1).mean();
+        let value = to_vec(loss.clone())[0];
+        let predictor = self.predictor.clone();
+        self.predictor = nets::step(
+            &mut self.optim,
+            predictor,
+            loss * self.cfg.loss_coef,
+            self.cfg.lr,
+            self.cfg.grad_clip,
+        );
+        Ok(IntrinsicLosses {
+            forward: Some(value),
+            inverse: None,
+        })
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), String> {
+        nets::save_trained(&self.predictor, &self.optim, dir, "rnd_predictor")?;
+        self.target
+            .clone()
+            .save_file(dir.join("rnd_target.bpk"))
+            .map_err(|e| format!("cannot save the RND target: {e:?}"))?;
+        let json = serde_json::to_string(&self.stats).map_err(|e| e.to_string())?;
+        crate::summary::write_atomic(dir.join("rnd_stats.json"), json.as_bytes())
+            .map_err(|e| e.to_string())
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<(), String> {
+        nets::load_trained(&mut self.predictor, &mut self.optim, dir, "rnd_predictor")?;
+        self.target = self
+            .target
+            .clone()
+            .try_load_file(dir.join("rnd_target.bpk"))
+            .map_err(|e| format!("cannot load the RND target: {e:?}"))?;
+        let p = dir.join("rnd_stats.json");
+        let text =
+            std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+        self.stats =
+            serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", p.display()))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::Owned;
+    use super::*;
+
+    fn fixed_batch() -> Owned {
+        let mut o = Owned::new(&[2, 2], &[true, true], &[1, 2], &[1, 1]);
+        for (i, x) in o.next_obs.iter_mut().enumerate() {
+            *x = (i % 11) as u8;
+        }
+        o
+    }
+
+    #[test]
+    fn predictor_learns_a_fixed_observation_and_its_bonus_falls() {
+        let cfg = RndConfig {
+            lr: 1e-3,
+            normalise: false,
+            ..RndConfig::default()
+        };
+        let mut m = Rnd::new(cfg, 7, 3).unwrap();
+        let o = fixed_batch();
+        let before = m.rewards(&o.batch()).unwrap()[0];
+        let first = m.update(&o.batch()).unwrap().forward.unwrap();
+        let mut last = first;
+        for _ in 0..60 {
+            last = m.update(&o.batch()).unwrap().forward.unwrap();
+        }
+        let after = m.rewards(&o.batch()).unwrap()[0];
+        assert!(last < 0.5 * first, "loss {first} -> {last}");
+        assert!(after < before, "bonus {before} -> {after}");
+    }
+
+    #[test]
+    fn same_seed_same_bonus() {
+        let o = fixed_batch();
+        let a = Rnd::new(RndConfig::default(), 7, 9)
+            .unwrap()
+            .prediction_errors(&o.batch());
+        let b = Rnd::new(RndConfig::default(), 7, 9)
+            .unwrap()
+            .prediction_errors(&o.batch());
+        assert_eq!(a, b);
+        assert!(a[0] > 0.0);
+    }
+}
