@@ -5,6 +5,8 @@
 //!
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
+//! - [`impala`]: IMPALA actor-critic with V-trace, actors on threads, the RIDE/TorchBeast
+//!   MiniGrid network, intrinsic rewards plugged in.
 //! - [`intrinsic`]: intrinsic rewards behind one interface: DoWhaM (thesis 3.4), COUNT, RND,
 //!   RIDE.
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
@@ -23,6 +25,7 @@
 
 pub mod checkpoint;
 pub mod dqn;
+pub mod impala;
 pub mod intrinsic;
 pub mod losses;
 pub mod metrics;

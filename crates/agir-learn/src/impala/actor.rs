@@ -1,0 +1,264 @@
+//! The IMPALA actor (Espeholt et al. 2018, sec. 3): a vector of environments stepped together,
+//! one batched inference per step with a copy of the learner's policy, producing unrolls of T
+//! steps per environment together with the behaviour policy's log-probabilities.
+
+use agir_core::seed::{episode_seed, splitmix64};
+use agir_core::Env;
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+use super::network::{CoreState, PolicyNet};
+use crate::intrinsic::{EpisodicCounts, FullStateKey};
+use crate::nn::LstmState;
+use crate::nn::{cpu, to_vec};
+
+/// T steps of one environment, as the learner consumes them. Time index `t` in `0..T` for
+/// steps, `0..=T` for observations.
+#[derive(Clone, Debug, Default)]
+pub struct Unroll {
+    /// Steps T.
+    pub len: usize,
+    /// Observations `x_0 .. x_T` (`[T + 1, V, V, 3]`); `x_T` is only bootstrapped from.
+    pub obs: Vec<u8>,
+    /// `s_{t+1}` of each step (`[T, V, V, 3]`): `x_{t+1}`, except on a step that ends an
+    /// episode, where it is the episode's last observation (`x_{t+1}` is then the next
+    /// episode's first).
+    pub next_obs: Vec<u8>,
+    /// Actions `a_t`.
+    pub actions: Vec<u32>,
+    /// Extrinsic rewards `r_t`.
+    pub rewards: Vec<f32>,
+    /// The episode ended with step `t` (terminated or truncated; both stop the return, as in
+    /// TorchBeast).
+    pub done: Vec<bool>,
+    /// `x_t` starts an episode (`[T + 1]`): the recurrent state is zeroed before it.
+    pub reset: Vec<bool>,
+    /// The environment's `effective` feedback of each step.
+    pub effective: Vec<bool>,
+    /// Full-state key of `s_{t+1}`.
+    pub next_state_key: Vec<u64>,
+    /// Episodic count `N^tau(s_{t+1})`, this visit included.
+    pub episodic_count: Vec<u32>,
+    /// `log mu(a_t | x_t)` under the behaviour policy.
+    pub behaviour_log_prob: Vec<f32>,
+    /// LSTM `h` before `x_0` (empty without an LSTM).
+    pub initial_h: Vec<f32>,
+    /// LSTM `c` before `x_0`.
+    pub initial_c: Vec<f32>,
+    /// The version of the policy that acted (learner steps taken when the unroll began).
+    pub policy_version: u64,
+}
+
+/// A finished episode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeStats {
+    /// Undiscounted extrinsic return.
+    pub episode_return: f64,
+    /// Steps.
+    pub length: u64,
+    /// Ended by reaching the goal (terminated with a positive reward).
+    pub success: bool,
+}
+
+/// A vector of environments with their recurrent states, episodic counts and random stream.
+pub struct Actor<E: Env<Obs = u8, Action = u32> + FullStateKey> {
+    envs: Vec<E>,
+    /// Global index of each environment (for episode seeds).
+    ids: Vec<u64>,
+    episodes: Vec<u64>,
+    seed: u64,
+    obs_len: usize,
+    obs: Vec<u8>,
+    reset: Vec<bool>,
+    state: CoreState,
+    counts: Vec<EpisodicCounts>,
+    running: Vec<EpisodeStats>,
+    rng: Xoshiro256PlusPlus,
+    device: Device,
+}
+
+impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Actor<E> {
+    /// An actor over `envs`, whose global indices start at `first_id`; every environment's
+    /// episodes are numbered from `first_episode` (0 for a new run; a resumed run passes its
+    /// frame count, above any episode index used before). `stream` picks the action-sampling
+    /// stream (the actor's index and the run's resume count).
+    pub fn new(
+        envs: Vec<E>,
+        first_id: u64,
+        first_episode: u64,
+        seed: u64,
+        stream: u64,
+    ) -> Actor<E> {
+        let n = envs.len();
+        let obs_len = envs.first().map_or(0, |e| e.observation_space().len());
+        let mut a = Actor {
+            ids: (first_id..first_id + n as u64).collect(),
+            episodes: vec![first_episode; n],
+            envs,
+            seed,
+            obs_len,
+            obs: vec![0; n * obs_len],
+            reset: vec![true; n],
+            state: None,
+            counts: vec![EpisodicCounts::default(); n],
+            running: vec![EpisodeStats::default(); n],
+            rng: Xoshiro256PlusPlus::seed_from_u64(splitmix64(seed ^ 0xAC70_5EED) ^ stream),
+            device: cpu(false),
+        };
+        for i in 0..n {
+            a.start_episode(i);
+        }
+        a
+    }
+
+    /// Environments stepped.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether the actor has no environment.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    fn start_episode(&mut self, i: usize) {
+        let s = episode_seed(self.seed, self.ids[i], self.episodes[i]);
+        self.episodes[i] += 1;
+        self.envs[i].reset(s, &mut self.obs[i * self.obs_len..][..self.obs_len]);
+        self.counts[i].reset(self.envs[i].state_key());
+        self.running[i] = EpisodeStats::default();
+        self.reset[i] = true;
+    }
+
+    /// Plays `t` steps in every environment with `net` (a copy without autodiff) and returns
+    /// one unroll per environment and the episodes that ended.
+    pub fn unroll(
+        &mut self,
+        net: &PolicyNet,
+        version: u64,
+        t: usize,
+    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>), String> {
+        let n = self.envs.len();
+        let len = self.obs_len;
+        let actions_n = net.actions();
+        if self.state.is_none() && net.is_recurrent() {
+            self.state = net.zero_state(n, &self.device);
+        }
+        let (h0, c0) = match &self.state {
+            Some(s) => (to_vec(s.h.clone()), to_vec(s.c.clone())),
+            None => (Vec::new(), Vec::new()),
+        };
+        let hs = net.state_size();
+        let mut out: Vec<Unroll> = (0..n)
+            .map(|i| Unroll {
+                len: t,
+                obs: Vec::with_capacity((t + 1) * len),
+                next_obs: Vec::with_capacity(t * len),
+                initial_h: h0.get(i * hs..(i + 1) * hs).unwrap_or(&[]).to_vec(),
+                initial_c: c0.get(i * hs..(i + 1) * hs).unwrap_or(&[]).to_vec(),
+                policy_version: version,
+                ..Unroll::default()
+            })
+            .collect();
+        let mut finished = Vec::new();
+        for _ in 0..t {
+            let (o, next) = net.step(&self.obs, n, self.state.take(), &self.reset, &self.device);
+            self.state = next;
+            let logits = to_vec(o.logits);
+            for i in 0..n {
+                let u = &mut out[i];
+                u.obs.extend_from_slice(&self.obs[i * len..][..len]);
+                u.reset.push(self.reset[i]);
+                self.reset[i] = false;
+                let (a, logp) = sample(&logits[i * actions_n..][..actions_n], &mut self.rng);
+                let step = self.envs[i]
+                    .step(&a, &mut self.obs[i * len..][..len])
+                    .map_err(|e| e.to_string())?;
+                let key = self.envs[i].state_key();
+                u.next_obs.extend_from_slice(&self.obs[i * len..][..len]);
+                u.actions.push(a);
+                u.behaviour_log_prob.push(logp);
+                u.rewards.push(step.reward as f32);
+                u.done.push(step.done());
+                u.effective.push(step.feedback.effective);
+                u.next_state_key.push(key);
+                u.episodic_count.push(self.counts[i].visit(key));
+                let r = &mut self.running[i];
+                r.episode_return += step.reward;
+                r.length += 1;
+                if step.done() {
+                    r.success = step.terminated && step.reward > 0.0;
+                    finished.push(*r);
+                    self.start_episode(i);
+                }
+            }
+        }
+        for (i, u) in out.iter_mut().enumerate() {
+            u.obs.extend_from_slice(&self.obs[i * len..][..len]);
+            u.reset.push(self.reset[i]);
+        }
+        Ok((out, finished))
+    }
+}
+
+/// Samples an action from softmax(`logits`) and returns it with its log-probability.
+pub fn sample(logits: &[f32], rng: &mut impl Rng) -> (u32, f32) {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let exps: Vec<f64> = logits.iter().map(|&l| f64::from(l - max).exp()).collect();
+    let total: f64 = exps.iter().sum();
+    let mut u = rng.random::<f64>() * total;
+    let mut pick = exps.len() - 1;
+    for (i, e) in exps.iter().enumerate() {
+        if u < *e {
+            pick = i;
+            break;
+        }
+        u -= e;
+    }
+    ((pick as u32), (exps[pick] / total).ln() as f32)
+}
+
+/// Stacks per-unroll LSTM states into one `[B, H]` state (none without an LSTM).
+pub fn stack_states(unrolls: &[&Unroll], hidden: usize, device: &Device) -> CoreState {
+    if hidden == 0 {
+        return None;
+    }
+    let b = unrolls.len();
+    let h: Vec<f32> = unrolls
+        .iter()
+        .flat_map(|u| u.initial_h.iter().copied())
+        .collect();
+    let c: Vec<f32> = unrolls
+        .iter()
+        .flat_map(|u| u.initial_c.iter().copied())
+        .collect();
+    Some(LstmState {
+        h: Tensor::from_data(TensorData::new(h, [b, hidden]), device),
+        c: Tensor::from_data(TensorData::new(c, [b, hidden]), device),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampling_follows_the_softmax() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let logits = [0.0, (3f32).ln(), f32::NEG_INFINITY];
+        let mut hits = [0u32; 3];
+        for _ in 0..4000 {
+            let (a, lp) = sample(&logits, &mut rng);
+            hits[a as usize] += 1;
+            let want = [0.25f32, 0.75, 0.0][a as usize].ln();
+            assert!((lp - want).abs() < 1e-5);
+        }
+        assert_eq!(hits[2], 0);
+        assert!(
+            (f64::from(hits[1]) / 4000.0 - 0.75).abs() < 0.03,
+            "{hits:?}"
+        );
+    }
+}

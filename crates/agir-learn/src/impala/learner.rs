@@ -1,0 +1,309 @@
+//! The IMPALA learner (Espeholt et al. 2018, sec. 4): a batch of unrolls from possibly stale
+//! policies, V-trace targets (sec. 4.1), and one gradient step on the policy-gradient, baseline
+//! and entropy losses (sec. 4.2), as TorchBeast writes them: *sums* over the batch and time,
+//!
+//! ```text
+//! L = -sum_t rho_t A_t log pi(a_t|x_t) + baseline_cost * 0.5 sum_t (v_t - V(x_t))^2
+//!     + entropy_cost * sum_t sum_a pi(a|x_t) log pi(a|x_t)
+//! ```
+//!
+//! The intrinsic reward is computed here, on the whole batch, before the models it learns are
+//! updated on the same batch (RIDE's order), and added to the extrinsic one with its `beta`.
+
+use burn::module::Module;
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::activation::{log_softmax, softmax};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use serde::{Deserialize, Serialize};
+
+use super::actor::{stack_states, Unroll};
+use super::config::{ImpalaConfig, RewardClip};
+use super::network::PolicyNet;
+use crate::intrinsic::{IntrinsicReward, TransitionBatch};
+use crate::nn::{cpu, seeded, to_vec};
+use crate::optim::clip_global_norm;
+use crate::returns::{vtrace, VtraceClip};
+
+/// What one learner step measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LearnStats {
+    /// Policy-gradient loss (sum over the batch).
+    pub pg: f32,
+    /// Baseline loss, `0.5 sum (v_s - V)^2`, before `baseline_cost`.
+    pub baseline: f32,
+    /// Mean policy entropy per step (nats).
+    pub entropy: f32,
+    /// Global gradient norm before clipping.
+    pub grad_norm: f32,
+    /// Mean unscaled intrinsic bonus of the batch.
+    pub intrinsic: f32,
+    /// Mean extrinsic reward per step.
+    pub extrinsic: f32,
+    /// Mean policy lag: learner steps between the policy that acted and this update.
+    pub policy_lag: f32,
+    /// The learning rate used.
+    pub lr: f64,
+    /// The intrinsic method's forward / predictor loss, if it learns.
+    pub intrinsic_forward: Option<f32>,
+    /// The intrinsic method's inverse loss, if it has one.
+    pub intrinsic_inverse: Option<f32>,
+}
+
+/// The learner: the network, its optimiser and the intrinsic reward.
+pub struct Learner {
+    cfg: ImpalaConfig,
+    net: PolicyNet,
+    optim: ModuleOptimizer,
+    intrinsic: Option<Box<dyn IntrinsicReward>>,
+    device: Device,
+    steps: u64,
+    frames: u64,
+}
+
+impl Learner {
+    /// A learner for `actions` actions and `view x view x 3` views, initialised from the run
+    /// seed.
+    pub fn new(cfg: &ImpalaConfig, view: usize, actions: usize) -> Result<Learner, String> {
+        cfg.validate()?;
+        let net = seeded(cfg.seed, |d| cfg.network.init(view, actions, d));
+        let intrinsic = cfg
+            .intrinsic
+            .build(actions, view, agir_core::seed::splitmix64(cfg.seed ^ 0x1A7))
+            .map_err(|e| e.to_string())?;
+        Ok(Learner {
+            cfg: cfg.clone(),
+            net,
+            optim: cfg.optimizer.build(0.0, crate::optim::ClipMode::Global),
+            intrinsic,
+            device: cpu(true),
+            steps: 0,
+            frames: 0,
+        })
+    }
+
+    /// A copy of the policy without autodiff, for actors.
+    pub fn policy(&self) -> PolicyNet {
+        self.net.valid()
+    }
+
+    /// Learner steps taken (the policy version).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Frames consumed so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// The intrinsic reward, if any.
+    pub fn intrinsic(&self) -> Option<&dyn IntrinsicReward> {
+        self.intrinsic.as_deref()
+    }
+
+    /// The training network.
+    pub fn network(&self) -> &PolicyNet {
+        &self.net
+    }
+
+    /// One learner step on `unrolls` (all of the same length).
+    pub fn learn(&mut self, unrolls: &[Unroll]) -> Result<LearnStats, String> {
+        let b = unrolls.len();
+        let t = unrolls.first().map_or(0, |u| u.len);
+        if b == 0 || t == 0 || unrolls.iter().any(|u| u.len != t) {
+            return Err(format!(
+                "a learner batch needs unrolls of one non-zero length, got {b} unrolls of \
+                 lengths {:?}",
+                unrolls.iter().map(|u| u.len).collect::<Vec<_>>()
+            ));
+        }
+        let view = self.net.view();
+        let obs_len = view * view * 3;
+        let mut stats = LearnStats {
+            policy_lag: unrolls
+                .iter()
+                .map(|u| self.steps.saturating_sub(u.policy_version) as f32)
+                .sum::<f32>()
+                / b as f32,
+            ..LearnStats::default()
+        };
+
+        // Intrinsic rewards on the B x T transitions, env-major.
+        let mut bonus = vec![0.0f32; b * t];
+        if let Some(m) = self.intrinsic.as_mut() {
+            let mut obs = Vec::with_capacity(b * t * obs_len);
+            for u in unrolls {
+                obs.extend_from_slice(&u.obs[..t * obs_len]);
+            }
+            let cat = |f: fn(&Unroll) -> &[u8]| -> Vec<u8> {
+                unrolls.iter().flat_map(|u| f(u).iter().copied()).collect()
+            };
+            let next_obs = cat(|u| &u.next_obs);
+            let actions: Vec<u32> = unrolls.iter().flat_map(|u| u.actions.clone()).collect();
+            let effective: Vec<bool> = unrolls.iter().flat_map(|u| u.effective.clone()).collect();
+            let keys: Vec<u64> = unrolls
+                .iter()
+                .flat_map(|u| u.next_state_key.clone())
+                .collect();
+            let counts: Vec<u32> = unrolls
+                .iter()
+                .flat_map(|u| u.episodic_count.clone())
+                .collect();
+            let done: Vec<bool> = unrolls.iter().flat_map(|u| u.done.clone()).collect();
+            let batch = TransitionBatch {
+                view,
+                obs: &obs,
+                actions: &actions,
+                next_obs: &next_obs,
+                effective: &effective,
+                next_state_key: &keys,
+                episodic_count: &counts,
+                done: &done,
+            };
+            bonus = m.rewards(&batch).map_err(|e| e.to_string())?;
+            let l = m.update(&batch).map_err(|e| e.to_string())?;
+            stats.intrinsic_forward = l.forward;
+            stats.intrinsic_inverse = l.inverse;
+            stats.intrinsic = bonus.iter().sum::<f32>() / bonus.len() as f32;
+        }
+        let beta = self.cfg.intrinsic.coef();
+        let rewards: Vec<f32> = unrolls
+            .iter()
+            .flat_map(|u| u.rewards.iter().copied())
+            .zip(&bonus)
+            .map(|(r, i)| {
+                let total = r + beta * i;
+                match self.cfg.reward_clip {
+                    RewardClip::AbsOne => total.clamp(-1.0, 1.0),
+                    RewardClip::None => total,
+                }
+            })
+            .collect();
+        stats.extrinsic =
+            unrolls.iter().flat_map(|u| u.rewards.iter()).sum::<f32>() / (b * t) as f32;
+
+        // The network over the T + 1 observations of every unroll.
+        let d = &self.device;
+        let obs: Vec<u8> = unrolls.iter().flat_map(|u| u.obs.iter().copied()).collect();
+        let reset: Vec<bool> = unrolls
+            .iter()
+            .flat_map(|u| u.reset.iter().copied())
+            .collect();
+        let refs: Vec<&Unroll> = unrolls.iter().collect();
+        let state = stack_states(&refs, self.net.state_size(), d);
+        let out = self.net.unroll(&obs, b, t + 1, state, &reset, d);
+        let log_pi = log_softmax(out.logits.clone().narrow(1, 0, t), 2);
+        let actions = Tensor::<3, Int>::from_data(
+            TensorData::new(
+                unrolls
+                    .iter()
+                    .flat_map(|u| u.actions.iter().map(|&a| i64::from(a)))
+                    .collect(),
+                [b, t, 1],
+            ),
+            d,
+        );
+        let log_pi_a = log_pi.clone().gather(2, actions).reshape([b, t]);
+        let values: Tensor<2> = out.values.reshape([b, t + 1]);
+        let target_lp = to_vec(log_pi_a.clone().detach());
+        let v_all = to_vec(values.clone().detach());
+
+        // V-trace per unroll on plain slices.
+        let clip = VtraceClip {
+            rho_bar: self.cfg.vtrace_clip,
+            c_bar: self.cfg.vtrace_clip,
+            pg_rho_bar: self.cfg.vtrace_clip,
+        };
+        let mut vs = Vec::with_capacity(b * t);
+        let mut adv = Vec::with_capacity(b * t);
+        for (i, u) in unrolls.iter().enumerate() {
+            let log_rho: Vec<f32> = target_lp[i * t..(i + 1) * t]
+                .iter()
+                .zip(&u.behaviour_log_prob)
+                .map(|(p, m)| p - m)
+                .collect();
+            let discount: Vec<f32> = u
+                .done
+                .iter()
+                .map(|&d| if d { 0.0 } else { self.cfg.discount })
+                .collect();
+            let v = &v_all[i * (t + 1)..(i + 1) * (t + 1)];
+            let o = vtrace(
+                &log_rho,
+                &discount,
+                &rewards[i * t..(i + 1) * t],
+                &v[..t],
+                v[t],
+                clip,
+            )
+            .map_err(|e| e.to_string())?;
+            vs.extend(o.vs);
+            adv.extend(o.pg_advantages);
+        }
+        let vs = Tensor::<2>::from_data(TensorData::new(vs, [b, t]), d);
+        let adv = Tensor::<2>::from_data(TensorData::new(adv, [b, t]), d);
+
+        let pg = (log_pi_a * adv).sum().neg();
+        let baseline = (vs - values.narrow(1, 0, t)).powf_scalar(2.0).sum() * 0.5;
+        let pi = softmax(out.logits.narrow(1, 0, t), 2);
+        let neg_entropy = (pi * log_pi).sum();
+        stats.pg = to_vec(pg.clone())[0];
+        stats.baseline = to_vec(baseline.clone())[0];
+        stats.entropy = -to_vec(neg_entropy.clone())[0] / (b * t) as f32;
+        let loss = pg + baseline * self.cfg.baseline_cost + neg_entropy * self.cfg.entropy_cost;
+
+        let mut grads = GradientsParams::from_grads(loss.backward(), &self.net);
+        stats.grad_norm = clip_global_norm(&self.net, &mut grads, self.cfg.grad_clip) as f32;
+        stats.lr = self.cfg.lr_at(self.frames);
+        self.net = self.optim.step(stats.lr, self.net.clone(), grads);
+        self.steps += 1;
+        self.frames += (b * t) as u64;
+        Ok(stats)
+    }
+
+    /// Saves the network, optimiser, intrinsic state and counters into `dir`.
+    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        self.net
+            .clone()
+            .save_file(dir.join("policy.bpk"))
+            .map_err(|e| format!("cannot save the policy: {e:?}"))?;
+        self.optim
+            .save(dir.join("policy_optim.bin"))
+            .map_err(|e| format!("cannot save the optimiser: {e:?}"))?;
+        if let Some(m) = &self.intrinsic {
+            m.save(dir)?;
+        }
+        let json = serde_json::json!({"steps": self.steps, "frames": self.frames});
+        crate::summary::write_atomic(dir.join("learner.json"), json.to_string().as_bytes())
+            .map_err(|e| e.to_string())
+    }
+
+    /// Restores what [`Learner::save`] wrote, into a learner built with the same config.
+    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
+        self.net = self
+            .net
+            .clone()
+            .try_load_file(dir.join("policy.bpk"))
+            .map_err(|e| format!("cannot load the policy: {e:?}"))?;
+        let old = std::mem::replace(
+            &mut self.optim,
+            self.cfg
+                .optimizer
+                .build(0.0, crate::optim::ClipMode::Global),
+        );
+        self.optim = old
+            .load(dir.join("policy_optim.bin"))
+            .map_err(|e| format!("cannot load the optimiser: {e:?}"))?;
+        if let Some(m) = self.intrinsic.as_mut() {
+            m.load(dir)?;
+        }
+        let text = std::fs::read_to_string(dir.join("learner.json"))
+            .map_err(|e| format!("cannot read learner.json: {e}"))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        self.steps = v["steps"].as_u64().ok_or("learner.json: no steps")?;
+        self.frames = v["frames"].as_u64().ok_or("learner.json: no frames")?;
+        Ok(())
+    }
+}

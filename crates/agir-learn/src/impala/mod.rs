@@ -1,0 +1,16 @@
+//! IMPALA (Espeholt et al. 2018) with V-trace, as RIDE, AMIGo and the DoWhaM experiments train
+//! (thesis 3.5.2.1), with an optional intrinsic reward from [`crate::intrinsic`]. One folder,
+//! Acme's file set: [`config`](ImpalaConfig), the [`PolicyNet`] network, the [`Actor`], the
+//! [`Learner`] and the run ([`train`]).
+
+mod actor;
+mod config;
+mod learner;
+mod network;
+mod train;
+
+pub use actor::{sample, stack_states, Actor, EpisodeStats, Unroll};
+pub use config::{ImpalaConfig, RewardClip};
+pub use learner::{LearnStats, Learner};
+pub use network::{CoreState, NetworkConfig, PolicyNet, PolicyOutput};
+pub use train::{train, train_on, CurvePoint, RunOptions, TrainOutcome, COLUMNS};

@@ -1,0 +1,236 @@
+//! The RIDE / TorchBeast MiniGrid actor-critic (Raileanu & Rocktaschel 2020, appendix A;
+//! thesis 3.5.2.1): the egocentric `7 x 7 x 3` view through three `[conv 3x3, stride 2,
+//! padding 1, 32 channels, ELU]` layers, two fully connected layers of `width` (ReLU), an LSTM
+//! of `width`, and linear policy (logits) and value heads.
+//!
+//! Differences from the papers, all for CPU speed and all configurable: `width` defaults to 256
+//! (the papers: 1024; see the crate README's timing table for why), and the LSTM has one layer
+//! (RIDE's code stacks two).
+
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::tensor::activation::relu;
+use burn::tensor::{Device, Tensor, TensorData};
+use serde::{Deserialize, Serialize};
+
+use crate::nn::{
+    grid_batch, LstmCell, LstmState, MinigridConv, MinigridConvConfig, RecurrentConfig,
+};
+
+/// The shape of a [`PolicyNet`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkConfig {
+    /// Width of the fully connected layers and of the LSTM (papers: 1024; CPU default 256).
+    pub width: usize,
+    /// Whether the core is an LSTM (true, the papers) or the FC output alone.
+    pub lstm: bool,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        NetworkConfig {
+            width: 256,
+            lstm: true,
+        }
+    }
+}
+
+impl NetworkConfig {
+    /// Checks the values, saying which is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.width == 0 {
+            return Err("network.width must be > 0 (papers: 1024, CPU default 256)".into());
+        }
+        Ok(())
+    }
+
+    /// A freshly initialised network for `view x view x 3` observations and `actions` actions.
+    pub fn init(&self, view: usize, actions: usize, device: &Device) -> PolicyNet {
+        let conv = MinigridConvConfig {
+            view,
+            ..MinigridConvConfig::default()
+        };
+        let w = self.width;
+        PolicyNet {
+            conv: conv.init(device),
+            fc1: LinearConfig::new(conv.output_dim(), w).init(device),
+            fc2: LinearConfig::new(w, w).init(device),
+            core: self
+                .lstm
+                .then(|| RecurrentConfig::new(w, w).init_lstm(device)),
+            policy: LinearConfig::new(w, actions).init(device),
+            baseline: LinearConfig::new(w, 1).init(device),
+            view,
+            actions,
+            width: w,
+        }
+    }
+}
+
+/// What the network says about a batch of steps.
+#[derive(Clone, Debug)]
+pub struct PolicyOutput<const D: usize> {
+    /// Action logits, `[..., actions]`.
+    pub logits: Tensor<D>,
+    /// State values, `[...]` (one dimension fewer than the logits, as `D - 1` is not
+    /// expressible; stored as `[..., 1]`).
+    pub values: Tensor<D>,
+}
+
+/// The actor-critic network.
+#[derive(Module, Debug)]
+pub struct PolicyNet {
+    conv: MinigridConv,
+    fc1: Linear,
+    fc2: Linear,
+    core: Option<LstmCell>,
+    policy: Linear,
+    baseline: Linear,
+    view: usize,
+    actions: usize,
+    width: usize,
+}
+
+/// The recurrent state of a batch: an LSTM state, or nothing for a feed-forward core.
+pub type CoreState = Option<LstmState>;
+
+impl PolicyNet {
+    /// The number of actions.
+    pub fn actions(&self) -> usize {
+        self.actions
+    }
+
+    /// The side of the view.
+    pub fn view(&self) -> usize {
+        self.view
+    }
+
+    /// Whether the core is recurrent.
+    pub fn is_recurrent(&self) -> bool {
+        self.core.is_some()
+    }
+
+    /// Size of the recurrent state per row (0 without an LSTM).
+    pub fn state_size(&self) -> usize {
+        if self.core.is_some() {
+            self.width
+        } else {
+            0
+        }
+    }
+
+    /// The zero state of `batch` rows on `device`.
+    pub fn zero_state(&self, batch: usize, device: &Device) -> CoreState {
+        self.core
+            .as_ref()
+            .map(|_| LstmState::zeros(batch, self.width, device))
+    }
+
+    fn torso(&self, obs: &[u8], n: usize, device: &Device) -> Tensor<2> {
+        let x = self.conv.forward(grid_batch(obs, n, 1, self.view, device));
+        let x = relu(self.fc1.forward(x));
+        relu(self.fc2.forward(x))
+    }
+
+    /// One step for `n` environments (actors): views `[n, V, V, 3]`, the state, and which rows
+    /// start an episode (`reset[i]`: zero that row's state first). Logits `[n, A]`, values
+    /// `[n, 1]` and the next state.
+    pub fn step(
+        &self,
+        obs: &[u8],
+        n: usize,
+        state: CoreState,
+        reset: &[bool],
+        device: &Device,
+    ) -> (PolicyOutput<2>, CoreState) {
+        let x = self.torso(obs, n, device);
+        let (h, state) = match (&self.core, state) {
+            (Some(cell), Some(s)) => {
+                let r: Vec<f32> = reset.iter().map(|&r| f32::from(u8::from(r))).collect();
+                let s = s.reset(Tensor::from_data(TensorData::new(r, [n]), device));
+                let s = cell.forward(x, s);
+                (s.h.clone(), Some(s))
+            }
+            _ => (x, None),
+        };
+        (
+            PolicyOutput {
+                logits: self.policy.forward(h.clone()),
+                values: self.baseline.forward(h),
+            },
+            state,
+        )
+    }
+
+    /// An unroll for the learner: views of `b` environments over `t` steps, env-major
+    /// (`[b, t, V, V, 3]`), the state at each environment's first step, and `reset` `[b, t]`
+    /// (row-major; 1 where an episode starts at that step). Logits `[b, t, A]`, values
+    /// `[b, t, 1]`.
+    pub fn unroll(
+        &self,
+        obs: &[u8],
+        b: usize,
+        t: usize,
+        state: CoreState,
+        reset: &[bool],
+        device: &Device,
+    ) -> PolicyOutput<3> {
+        let x = self.torso(obs, b * t, device);
+        let x: Tensor<3> = x.reshape([b, t, self.width]);
+        let h = match (&self.core, state) {
+            (Some(cell), Some(s)) => {
+                let r: Vec<f32> = reset.iter().map(|&r| f32::from(u8::from(r))).collect();
+                let mask = Tensor::<2>::from_data(TensorData::new(r, [b, t]), device);
+                cell.forward_sequence(x, s, Some(mask)).0
+            }
+            _ => x,
+        };
+        PolicyOutput {
+            logits: self.policy.forward(h.clone()),
+            values: self.baseline.forward(h),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::{cpu, seeded, to_vec};
+
+    #[test]
+    fn unroll_matches_stepping_with_resets() {
+        let net = seeded(5, |d| {
+            NetworkConfig {
+                width: 16,
+                lstm: true,
+            }
+            .init(7, 7, d)
+        });
+        let dev = cpu(false);
+        let net = net.valid();
+        let (b, t) = (2, 3);
+        let obs: Vec<u8> = (0..b * t * 147).map(|i| (i % 9) as u8).collect();
+        // Env 1 starts an episode at its step 1.
+        let reset = [true, false, false, true, true, false];
+        let out = net.unroll(&obs, b, t, net.zero_state(b, &dev), &reset, &dev);
+        let unrolled = to_vec(out.logits);
+        let mut state = net.zero_state(b, &dev);
+        for s in 0..t {
+            let mut step_obs = Vec::new();
+            for e in 0..b {
+                step_obs.extend_from_slice(&obs[(e * t + s) * 147..][..147]);
+            }
+            let r: Vec<bool> = (0..b).map(|e| reset[e * t + s]).collect();
+            let (o, next) = net.step(&step_obs, b, state, &r, &dev);
+            state = next;
+            let l = to_vec(o.logits);
+            for e in 0..b {
+                for a in 0..7 {
+                    let u = unrolled[(e * t + s) * 7 + a];
+                    assert!((u - l[e * 7 + a]).abs() < 1e-5, "env {e} step {s}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,425 @@
+//! An IMPALA run, top to bottom: environments, learner, actors (on threads, or in turn with the
+//! learner when `actors = 0`), the learn loop, metrics and checkpoints.
+//!
+//! Threads: each actor thread owns `envs_per_actor` environments and a copy of the latest
+//! policy, and sends its unrolls through a bounded channel; the learner takes `batch_size`
+//! unrolls at a time and publishes its new policy after every step. The policy lag this allows
+//! is corrected by V-trace and logged as `charts/policy_lag`. With threads the interleaving (so
+//! the result) depends on timing; `actors = 0` is bit-for-bit reproducible.
+//!
+//! Resuming: a checkpoint holds the network, optimiser, intrinsic-reward state (counts, models)
+//! and the frame counters. Environments restart fresh episodes on resume, numbered from the
+//! frame count (above every episode index used before, since an episode takes at least one
+//! frame), and recurrent states start from zero.
+
+use std::collections::VecDeque;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver};
+use std::sync::{Arc, RwLock};
+use std::time::Instant;
+
+use agir_core::Env;
+use agir_grid::envs::{make, GridEnv};
+use serde::{Deserialize, Serialize};
+
+use super::actor::{Actor, EpisodeStats, Unroll};
+use super::config::ImpalaConfig;
+use super::learner::{LearnStats, Learner};
+use super::network::PolicyNet;
+use crate::intrinsic::FullStateKey;
+use crate::metrics::MetricsWriter;
+use crate::progress::{Progress, ProgressMode};
+
+/// The metric columns of an IMPALA run, in file order.
+pub const COLUMNS: [&str; 16] = [
+    "global_step",
+    "frames",
+    "charts/episodic_return",
+    "charts/success_rate",
+    "charts/episode_length",
+    "charts/SPS",
+    "charts/learning_rate",
+    "charts/intrinsic_reward",
+    "charts/extrinsic_reward",
+    "charts/policy_lag",
+    "losses/pg",
+    "losses/baseline",
+    "losses/entropy",
+    "losses/grad_norm",
+    "losses/intrinsic_forward",
+    "losses/intrinsic_inverse",
+];
+
+/// Episodes in the sliding window of the logged returns.
+const WINDOW: usize = 100;
+
+/// How a run is driven, besides its config.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunOptions<'a> {
+    /// Where metrics and checkpoints go (none: nothing is written).
+    pub run_dir: Option<&'a Path>,
+    /// How progress is shown.
+    pub progress: ProgressMode,
+    /// Continue from `run_dir/checkpoint` if there is one.
+    pub resume: bool,
+}
+
+/// One logged point of the training curve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    /// Frames so far.
+    pub frames: u64,
+    /// Mean extrinsic return over the last episodes.
+    pub episodic_return: f64,
+    /// Success rate over the last episodes.
+    pub success_rate: f64,
+    /// Mean policy lag of the last learner step.
+    pub policy_lag: f64,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, Default)]
+pub struct TrainOutcome {
+    /// The curve, one point per logging step.
+    pub curve: Vec<CurvePoint>,
+    /// Every finished episode, in the order the learner received them.
+    pub episodes: Vec<EpisodeStats>,
+    /// Frames consumed by the learner.
+    pub frames: u64,
+    /// Learner steps.
+    pub steps: u64,
+    /// Frames per second of this invocation.
+    pub sps: f64,
+    /// Mean policy lag over the run.
+    pub mean_policy_lag: f64,
+    /// The last learner step's statistics.
+    pub last: LearnStats,
+}
+
+impl TrainOutcome {
+    /// Mean return of the last `n` episodes.
+    pub fn recent_return(&self, n: usize) -> f64 {
+        let k = self.episodes.len().min(n);
+        if k == 0 {
+            return 0.0;
+        }
+        self.episodes[self.episodes.len() - k..]
+            .iter()
+            .map(|e| e.episode_return)
+            .sum::<f64>()
+            / k as f64
+    }
+}
+
+/// Trains on the config's environment (its rewardless version if `rewardless`).
+pub fn train(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, String> {
+    cfg.validate()?;
+    let make_env = |_: u64| make(&cfg.env).map_err(|e| e.to_string());
+    if cfg.rewardless {
+        train_on(cfg, opts, |i| make_env(i).map(GridEnv::rewardless))
+    } else {
+        train_on(cfg, opts, make_env)
+    }
+}
+
+/// Trains on environments built by `make_env(global index)`.
+pub fn train_on<E, F>(
+    cfg: &ImpalaConfig,
+    opts: RunOptions<'_>,
+    make_env: F,
+) -> Result<TrainOutcome, String>
+where
+    E: Env<Obs = u8, Action = u32> + FullStateKey + Send + 'static,
+    F: Fn(u64) -> Result<E, String>,
+{
+    cfg.validate()?;
+    let probe = make_env(0)?;
+    let view = match probe.observation_space().shape.as_slice() {
+        [v, w, 3] if v == w => *v,
+        s => return Err(format!("IMPALA needs [V, V, 3] grid views, got {s:?}")),
+    };
+    let actions = match probe.action_space() {
+        agir_core::ActionSpace::Discrete { n } => n as usize,
+        s => return Err(format!("IMPALA needs a discrete action space, got {s}")),
+    };
+    let mut learner = Learner::new(cfg, view, actions)?;
+    let checkpoint = opts.run_dir.map(|d| d.join("checkpoint"));
+    let mut state = LoopState::default();
+    if let (Some(c), true) = (&checkpoint, opts.resume) {
+        if c.join("loop.json").exists() {
+            learner.load(c)?;
+            let text = std::fs::read_to_string(c.join("loop.json")).map_err(|e| e.to_string())?;
+            state = serde_json::from_str(&text).map_err(|e| format!("corrupt checkpoint: {e}"))?;
+            state.resumes += 1;
+        }
+    }
+    if let Some(d) = opts.run_dir {
+        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+        crate::summary::write_atomic(d.join("config.toml"), cfg.to_toml().as_bytes())
+            .map_err(|e| e.to_string())?;
+    }
+    let mut metrics = match opts.run_dir {
+        Some(d) if state.resumes > 0 => {
+            Some(MetricsWriter::resume(d, &COLUMNS, learner.frames()).map_err(|e| e.to_string())?)
+        }
+        Some(d) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let mut bar = Progress::with_mode(
+        format!("impala {} seed {}", cfg.intrinsic.name(), cfg.seed),
+        cfg.total_frames,
+        opts.progress,
+    )
+    .starting_at(learner.frames());
+
+    // Actors: environments numbered globally so episode seeds never repeat across actors.
+    let first_episode = learner.frames();
+    let per = cfg.envs_per_actor;
+    let build_actor = |k: usize| -> Result<Actor<E>, String> {
+        let envs = (0..per)
+            .map(|i| make_env((k * per + i) as u64))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Actor::new(
+            envs,
+            (k * per) as u64,
+            first_episode,
+            cfg.seed,
+            ((state.resumes as u64) << 32) | k as u64,
+        ))
+    };
+    let mut source = if cfg.actors == 0 {
+        Source::InTurn(Box::new(build_actor(0)?), VecDeque::new())
+    } else {
+        let shared = Arc::new(Published {
+            net: RwLock::new(Arc::new(learner.policy())),
+            version: AtomicU64::new(learner.steps()),
+            stop: AtomicBool::new(false),
+        });
+        let (tx, rx) = sync_channel::<Result<(Vec<Unroll>, Vec<EpisodeStats>), String>>(
+            cfg.queue.div_ceil(per).max(1),
+        );
+        let mut handles = Vec::new();
+        for k in 0..cfg.actors {
+            let mut actor = build_actor(k)?;
+            let (tx, shared, t) = (tx.clone(), shared.clone(), cfg.unroll_length);
+            handles.push(std::thread::spawn(move || {
+                while !shared.stop.load(Ordering::Relaxed) {
+                    let (net, version) = {
+                        let n = shared.net.read().unwrap_or_else(|e| e.into_inner());
+                        (n.clone(), shared.version.load(Ordering::Acquire))
+                    };
+                    let r = actor.unroll(&net, version, t);
+                    let failed = r.is_err();
+                    if tx.send(r).is_err() || failed {
+                        break;
+                    }
+                }
+            }));
+        }
+        Source::Threads {
+            rx,
+            shared,
+            handles,
+            pending: VecDeque::new(),
+        }
+    };
+
+    let start = Instant::now();
+    let start_frames = learner.frames();
+    let mut out = TrainOutcome::default();
+    let mut recent: VecDeque<EpisodeStats> = state.recent.iter().copied().collect();
+    let mut lag_sum = 0.0f64;
+    let mut next_log = (learner.frames() / cfg.log_every + 1) * cfg.log_every;
+    let mut next_checkpoint = match cfg.checkpoint_every {
+        0 => u64::MAX,
+        c => (learner.frames() / c + 1) * c,
+    };
+    let result = (|| -> Result<(), String> {
+        while learner.frames() < cfg.total_frames {
+            let (batch, episodes) = source.next_batch(cfg, &learner)?;
+            for e in episodes {
+                if recent.len() == WINDOW {
+                    recent.pop_front();
+                }
+                recent.push_back(e);
+                out.episodes.push(e);
+            }
+            let stats = learner.learn(&batch)?;
+            source.publish(&learner);
+            lag_sum += f64::from(stats.policy_lag);
+            out.last = stats;
+            let frames = learner.frames();
+            bar.update(frames);
+            let n = recent.len().max(1) as f64;
+            let ret = recent.iter().map(|e| e.episode_return).sum::<f64>() / n;
+            bar.set_return(ret);
+            if frames >= next_log || frames >= cfg.total_frames {
+                next_log = (frames / cfg.log_every + 1) * cfg.log_every;
+                let success = recent.iter().filter(|e| e.success).count() as f64 / n;
+                let length = recent.iter().map(|e| e.length as f64).sum::<f64>() / n;
+                out.curve.push(CurvePoint {
+                    frames,
+                    episodic_return: ret,
+                    success_rate: success,
+                    policy_lag: f64::from(stats.policy_lag),
+                });
+                let sps = (frames - start_frames) as f64 / start.elapsed().as_secs_f64().max(1e-9);
+                if let Some(m) = metrics.as_mut() {
+                    m.row(frames)
+                        .set("frames", frames as f64)
+                        .set("charts/episodic_return", ret)
+                        .set("charts/success_rate", success)
+                        .set("charts/episode_length", length)
+                        .set("charts/SPS", sps)
+                        .set("charts/learning_rate", stats.lr)
+                        .set("charts/intrinsic_reward", f64::from(stats.intrinsic))
+                        .set("charts/extrinsic_reward", f64::from(stats.extrinsic))
+                        .set("charts/policy_lag", f64::from(stats.policy_lag))
+                        .set("losses/pg", f64::from(stats.pg))
+                        .set("losses/baseline", f64::from(stats.baseline))
+                        .set("losses/entropy", f64::from(stats.entropy))
+                        .set("losses/grad_norm", f64::from(stats.grad_norm))
+                        .set_opt(
+                            "losses/intrinsic_forward",
+                            stats.intrinsic_forward.map(f64::from),
+                        )
+                        .set_opt(
+                            "losses/intrinsic_inverse",
+                            stats.intrinsic_inverse.map(f64::from),
+                        )
+                        .write()
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+            let last = frames >= cfg.total_frames;
+            if let Some(c) = &checkpoint {
+                if frames >= next_checkpoint || last {
+                    if let Some(k) = frames.checked_div(cfg.checkpoint_every) {
+                        next_checkpoint = (k + 1) * cfg.checkpoint_every;
+                    }
+                    let st = LoopState {
+                        resumes: state.resumes,
+                        recent: recent.iter().copied().collect(),
+                    };
+                    write_checkpoint(&learner, &st, c)?;
+                }
+            }
+        }
+        Ok(())
+    })();
+    source.stop();
+    result?;
+    bar.finish();
+    out.frames = learner.frames();
+    out.steps = learner.steps();
+    out.sps = (out.frames - start_frames) as f64 / start.elapsed().as_secs_f64().max(1e-9);
+    out.mean_policy_lag = lag_sum / (out.steps.max(1) as f64);
+    Ok(out)
+}
+
+/// The loop's own state in a checkpoint.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct LoopState {
+    resumes: u32,
+    recent: Vec<EpisodeStats>,
+}
+
+/// What the learner shares with actor threads.
+struct Published {
+    net: RwLock<Arc<PolicyNet>>,
+    version: AtomicU64,
+    stop: AtomicBool,
+}
+
+type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>), String>;
+
+/// Where unrolls come from.
+enum Source<E: Env<Obs = u8, Action = u32> + FullStateKey> {
+    /// One actor run in turn with the learner on this thread.
+    InTurn(Box<Actor<E>>, VecDeque<Unroll>),
+    /// Actor threads.
+    Threads {
+        rx: Receiver<ActorMessage>,
+        shared: Arc<Published>,
+        handles: Vec<std::thread::JoinHandle<()>>,
+        pending: VecDeque<Unroll>,
+    },
+}
+
+impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Source<E> {
+    fn next_batch(
+        &mut self,
+        cfg: &ImpalaConfig,
+        learner: &Learner,
+    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>), String> {
+        let b = cfg.batch_size;
+        let mut episodes = Vec::new();
+        match self {
+            Source::InTurn(actor, pending) => {
+                if pending.len() < b {
+                    let net = learner.policy();
+                    while pending.len() < b {
+                        let (u, e) = actor.unroll(&net, learner.steps(), cfg.unroll_length)?;
+                        pending.extend(u);
+                        episodes.extend(e);
+                    }
+                }
+                Ok((pending.drain(..b).collect(), episodes))
+            }
+            Source::Threads { rx, pending, .. } => {
+                while pending.len() < b {
+                    let (u, e) = rx
+                        .recv()
+                        .map_err(|_| "every actor thread stopped".to_string())??;
+                    pending.extend(u);
+                    episodes.extend(e);
+                }
+                Ok((pending.drain(..b).collect(), episodes))
+            }
+        }
+    }
+
+    fn publish(&self, learner: &Learner) {
+        if let Source::Threads { shared, .. } = self {
+            let net = Arc::new(learner.policy());
+            *shared.net.write().unwrap_or_else(|e| e.into_inner()) = net;
+            shared.version.store(learner.steps(), Ordering::Release);
+        }
+    }
+
+    fn stop(self) {
+        if let Source::Threads {
+            rx,
+            shared,
+            handles,
+            ..
+        } = self
+        {
+            shared.stop.store(true, Ordering::Relaxed);
+            // Unblock actors waiting on a full channel, then let them finish.
+            drop(rx);
+            for h in handles {
+                let _ = h.join();
+            }
+        }
+    }
+}
+
+/// Writes a checkpoint atomically: into a fresh sibling directory, then swapped into place.
+fn write_checkpoint(learner: &Learner, st: &LoopState, dir: &Path) -> Result<(), String> {
+    let tmp = dir.with_extension("tmp");
+    let old = dir.with_extension("old");
+    let _ = std::fs::remove_dir_all(&tmp);
+    learner.save(&tmp)?;
+    let json = serde_json::to_string(st).map_err(|e| e.to_string())?;
+    crate::summary::write_atomic(tmp.join("loop.json"), json.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_dir_all(&old);
+    if dir.exists() {
+        std::fs::rename(dir, &old).map_err(|e| format!("cannot move {}: {e}", dir.display()))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(|e| format!("cannot move {}: {e}", tmp.display()))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
+}

@@ -1,0 +1,198 @@
+//! IMPALA end to end on small grid worlds: it learns, is reproducible, runs its actors on
+//! threads, resumes from checkpoints and takes every intrinsic reward.
+
+use agir_core::seed::episode_seed;
+use agir_core::Env;
+use agir_learn::impala::{sample, train, ImpalaConfig, NetworkConfig, RunOptions};
+use agir_learn::intrinsic::{CountConfig, DowhamConfig, IntrinsicConfig, RideConfig, RndConfig};
+use agir_learn::metrics::read_metrics;
+use agir_learn::progress::ProgressMode;
+use rand::SeedableRng;
+
+fn quiet() -> RunOptions<'static> {
+    RunOptions {
+        progress: ProgressMode::Hidden,
+        ..RunOptions::default()
+    }
+}
+
+/// A small, fast config: width 64, T = 20, B = 8, 8 environments stepped in turn with the
+/// learner (reproducible), lr 1e-3 and entropy 0.01 for a short budget.
+fn small(env: &str, frames: u64) -> ImpalaConfig {
+    ImpalaConfig {
+        env: env.into(),
+        total_frames: frames,
+        network: NetworkConfig {
+            width: 64,
+            lstm: true,
+        },
+        lr: 1e-3,
+        entropy_cost: 0.01,
+        unroll_length: 20,
+        batch_size: 8,
+        envs_per_actor: 8,
+        actors: 0,
+        log_every: 1000,
+        ..ImpalaConfig::default()
+    }
+}
+
+/// Mean return of the uniform random policy over `episodes` episodes.
+fn random_return(env_id: &str, episodes: u64) -> f64 {
+    let mut env = agir_grid::envs::make(env_id).unwrap();
+    let mut obs = vec![0u8; env.observation_space().len()];
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+    let mut total = 0.0;
+    for e in 0..episodes {
+        env.reset(episode_seed(11, 0, e), &mut obs);
+        loop {
+            let (a, _) = sample(&[0.0; 7], &mut rng);
+            let st = env.step(&a, &mut obs).unwrap();
+            total += st.reward;
+            if st.done() {
+                break;
+            }
+        }
+    }
+    total / episodes as f64
+}
+
+#[test]
+fn learns_empty_5x5_and_beats_a_random_policy() {
+    let env = "MiniGrid-Empty-5x5-v0";
+    let random = random_return(env, 300);
+    let cfg = small(env, 40_000);
+    let t = std::time::Instant::now();
+    let out = train(&cfg, quiet()).unwrap();
+    let learnt = out.recent_return(100);
+    eprintln!(
+        "IMPALA Empty-5x5: {} frames in {:.1}s ({:.0} SPS): return {learnt:.3} vs random {random:.3}",
+        out.frames,
+        t.elapsed().as_secs_f64(),
+        out.sps
+    );
+    assert!(out.frames >= 40_000);
+    assert!(
+        learnt > random + 0.4 && learnt > 0.7,
+        "return {learnt} vs random {random}"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let cfg = small("MiniGrid-Empty-5x5-v0", 2_000);
+    let a = train(&cfg, quiet()).unwrap();
+    let b = train(&cfg, quiet()).unwrap();
+    assert_eq!(a.curve, b.curve);
+    assert_eq!(a.last, b.last);
+    assert_eq!(a.episodes, b.episodes);
+    let c = train(
+        &ImpalaConfig {
+            seed: 2,
+            ..cfg.clone()
+        },
+        quiet(),
+    )
+    .unwrap();
+    assert_ne!(a.last, c.last);
+}
+
+#[test]
+fn actor_threads_feed_the_learner_and_the_lag_is_logged() {
+    let dir = std::env::temp_dir().join(format!("agir-impala-threads-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = ImpalaConfig {
+        actors: 2,
+        envs_per_actor: 4,
+        queue: 8,
+        ..small("MiniGrid-Empty-5x5-v0", 6_000)
+    };
+    let out = train(
+        &cfg,
+        RunOptions {
+            run_dir: Some(&dir),
+            progress: ProgressMode::Hidden,
+            resume: false,
+        },
+    )
+    .unwrap();
+    assert!(out.frames >= 6_000 && !out.episodes.is_empty());
+    assert!(out.mean_policy_lag >= 0.0);
+    let table = read_metrics(dir.join("metrics.csv")).unwrap();
+    let lag = table.column("charts/policy_lag").unwrap();
+    assert!(!lag.is_empty() && lag.iter().all(|v| v.is_some()));
+    eprintln!(
+        "threaded: mean policy lag {:.2} learner steps",
+        out.mean_policy_lag
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_stopped_run_resumes_from_its_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("agir-impala-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = RunOptions {
+        run_dir: Some(&dir),
+        resume: true,
+        progress: ProgressMode::Hidden,
+    };
+    let cfg = ImpalaConfig {
+        intrinsic: IntrinsicConfig::Dowham(DowhamConfig::default()),
+        ..small("MiniGrid-Empty-5x5-v0", 1_600)
+    };
+    let first = train(&cfg, opts).unwrap();
+    assert_eq!(first.frames, 1_600);
+    let counts = std::fs::read_to_string(dir.join("checkpoint/dowham.json")).unwrap();
+    let more = ImpalaConfig {
+        total_frames: 3_200,
+        ..cfg
+    };
+    let second = train(&more, opts).unwrap();
+    // The learner continued: 10 more steps of 160 frames, counters carried over.
+    assert_eq!(second.frames, 3_200);
+    assert_eq!(second.steps, 20);
+    let after = std::fs::read_to_string(dir.join("checkpoint/dowham.json")).unwrap();
+    let used = |s: &str| -> u64 {
+        let v: serde_json::Value = serde_json::from_str(s).unwrap();
+        v["used"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(used(&counts), 1_600);
+    assert_eq!(used(&after), 3_200);
+    let table = read_metrics(dir.join("metrics.csv")).unwrap();
+    let frames: Vec<f64> = table
+        .column("frames")
+        .unwrap()
+        .into_iter()
+        .flatten()
+        .collect();
+    assert!(frames.windows(2).all(|w| w[0] < w[1]), "{frames:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_intrinsic_reward_plugs_in() {
+    for intrinsic in [
+        IntrinsicConfig::Dowham(DowhamConfig::default()),
+        IntrinsicConfig::Count(CountConfig::default()),
+        IntrinsicConfig::Rnd(RndConfig::default()),
+        IntrinsicConfig::Ride(RideConfig::default()),
+    ] {
+        let name = intrinsic.name();
+        let cfg = ImpalaConfig {
+            rewardless: true,
+            intrinsic,
+            ..small("MiniGrid-DoorKey-5x5-v0", 480)
+        };
+        let out = train(&cfg, quiet()).unwrap();
+        assert!(out.last.intrinsic > 0.0, "{name}: {:?}", out.last);
+        assert_eq!(out.last.extrinsic, 0.0, "{name}: rewardless");
+        let learns = matches!(name, "rnd" | "ride");
+        assert_eq!(out.last.intrinsic_forward.is_some(), learns, "{name}");
+    }
+}
