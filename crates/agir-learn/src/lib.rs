@@ -17,6 +17,7 @@
 //!   stacks stored without duplicated frames.
 //! - [`metrics`]: per-run `metrics.csv` with stable namespaced columns, resumable without
 //!   duplicated rows, and read back for reports.
+//! - [`ppo`]: PPO (clipped surrogate, GAE, value clipping, action masks) on IMPALA's rollouts.
 //! - [`progress`]: progress bar of a long run (frames, SPS, latest return), plain lines in logs.
 //! - [`plot`]: figures as PNG/SVG: curves with a standard-deviation band over seeds, panels,
 //!   grouped bars, heatmaps.
@@ -32,6 +33,7 @@ pub mod metrics;
 pub mod nn;
 pub mod optim;
 pub mod plot;
+pub mod ppo;
 pub mod progress;
 pub mod replay;
 pub mod returns;

@@ -10,7 +10,9 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use super::network::{CoreState, PolicyNet};
-use crate::intrinsic::{EpisodicCounts, FullStateKey};
+use crate::intrinsic::{
+    EpisodicCounts, FullStateKey, IntrinsicLosses, IntrinsicReward, TransitionBatch,
+};
 use crate::nn::LstmState;
 use crate::nn::{cpu, to_vec};
 
@@ -43,6 +45,10 @@ pub struct Unroll {
     pub episodic_count: Vec<u32>,
     /// `log mu(a_t | x_t)` under the behaviour policy.
     pub behaviour_log_prob: Vec<f32>,
+    /// Which actions were available at each step (`[T, A]`, row-major) when the environment
+    /// gives a mask ([`agir_core::Env::action_mask`]); empty otherwise. Unavailable actions
+    /// are never sampled and get no probability in the learner either.
+    pub masks: Vec<bool>,
     /// LSTM `h` before `x_0` (empty without an LSTM).
     pub initial_h: Vec<f32>,
     /// LSTM `c` before `x_0`.
@@ -163,6 +169,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Actor<E> {
             })
             .collect();
         let mut finished = Vec::new();
+        let mut mask = vec![true; actions_n];
         for _ in 0..t {
             let (o, next) = net.step(&self.obs, n, self.state.take(), &self.reset, &self.device);
             self.state = next;
@@ -172,7 +179,27 @@ impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Actor<E> {
                 u.obs.extend_from_slice(&self.obs[i * len..][..len]);
                 u.reset.push(self.reset[i]);
                 self.reset[i] = false;
-                let (a, logp) = sample(&logits[i * actions_n..][..actions_n], &mut self.rng);
+                let row = &logits[i * actions_n..][..actions_n];
+                let masked = self.envs[i].action_mask(&mut mask) && mask.iter().any(|&m| m);
+                let (a, logp) = if masked {
+                    if u.masks.is_empty() {
+                        // The first mask of this unroll: earlier steps had every action.
+                        u.masks.resize(u.actions.len() * actions_n, true);
+                    }
+                    u.masks.extend_from_slice(&mask);
+                    let row: Vec<f32> = row
+                        .iter()
+                        .zip(&mask)
+                        .map(|(&l, &m)| if m { l } else { f32::NEG_INFINITY })
+                        .collect();
+                    sample(&row, &mut self.rng)
+                } else {
+                    // Once an unroll has masks, every step has a row (all available here).
+                    if !u.masks.is_empty() {
+                        u.masks.extend(std::iter::repeat_n(true, actions_n));
+                    }
+                    sample(row, &mut self.rng)
+                };
                 let step = self.envs[i]
                     .step(&a, &mut self.obs[i * len..][..len])
                     .map_err(|e| e.to_string())?;
@@ -218,6 +245,67 @@ pub fn sample(logits: &[f32], rng: &mut impl Rng) -> (u32, f32) {
         u -= e;
     }
     ((pick as u32), (exps[pick] / total).ln() as f32)
+}
+
+/// The additive logit bias of the unrolls' action masks, `[B, T, A]` (0 where available, a
+/// large negative number where not), or `None` when no unroll carries a mask.
+pub fn mask_bias(unrolls: &[Unroll], actions: usize, device: &Device) -> Option<Tensor<3>> {
+    if unrolls.iter().all(|u| u.masks.is_empty()) {
+        return None;
+    }
+    let (b, t) = (unrolls.len(), unrolls.first().map_or(0, |u| u.len));
+    let mut bias = vec![0.0f32; b * t * actions];
+    for (i, u) in unrolls.iter().enumerate() {
+        for (j, &m) in u.masks.iter().take(t * actions).enumerate() {
+            if !m {
+                bias[i * t * actions + j] = -1e9;
+            }
+        }
+    }
+    Some(Tensor::from_data(
+        TensorData::new(bias, [b, t, actions]),
+        device,
+    ))
+}
+
+/// Scores the `B x T` transitions of `unrolls` (env-major) with an intrinsic reward, then lets
+/// it learn from them (RIDE's order): one unscaled bonus per step, and the method's losses.
+pub fn score_intrinsic(
+    method: &mut dyn IntrinsicReward,
+    unrolls: &[Unroll],
+    view: usize,
+) -> Result<(Vec<f32>, IntrinsicLosses), String> {
+    let t = unrolls.first().map_or(0, |u| u.len);
+    let obs_len = view * view * 3;
+    let obs: Vec<u8> = unrolls
+        .iter()
+        .flat_map(|u| u.obs[..t * obs_len].iter().copied())
+        .collect();
+    let next_obs: Vec<u8> = unrolls.iter().flat_map(|u| u.next_obs.clone()).collect();
+    let actions: Vec<u32> = unrolls.iter().flat_map(|u| u.actions.clone()).collect();
+    let effective: Vec<bool> = unrolls.iter().flat_map(|u| u.effective.clone()).collect();
+    let keys: Vec<u64> = unrolls
+        .iter()
+        .flat_map(|u| u.next_state_key.clone())
+        .collect();
+    let counts: Vec<u32> = unrolls
+        .iter()
+        .flat_map(|u| u.episodic_count.clone())
+        .collect();
+    let done: Vec<bool> = unrolls.iter().flat_map(|u| u.done.clone()).collect();
+    let batch = TransitionBatch {
+        view,
+        obs: &obs,
+        actions: &actions,
+        next_obs: &next_obs,
+        effective: &effective,
+        next_state_key: &keys,
+        episodic_count: &counts,
+        done: &done,
+    };
+    let bonus = method.rewards(&batch).map_err(|e| e.to_string())?;
+    let losses = method.update(&batch).map_err(|e| e.to_string())?;
+    Ok((bonus, losses))
 }
 
 /// Stacks per-unroll LSTM states into one `[B, H]` state (none without an LSTM).

@@ -16,10 +16,10 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
-use super::actor::{stack_states, Unroll};
+use super::actor::{mask_bias, score_intrinsic, stack_states, Unroll};
 use super::config::{ImpalaConfig, RewardClip};
 use super::network::PolicyNet;
-use crate::intrinsic::{IntrinsicReward, TransitionBatch};
+use crate::intrinsic::IntrinsicReward;
 use crate::nn::{cpu, seeded, to_vec};
 use crate::optim::clip_global_norm;
 use crate::returns::{vtrace, VtraceClip};
@@ -118,7 +118,6 @@ impl Learner {
             ));
         }
         let view = self.net.view();
-        let obs_len = view * view * 3;
         let mut stats = LearnStats {
             policy_lag: unrolls
                 .iter()
@@ -131,40 +130,11 @@ impl Learner {
         // Intrinsic rewards on the B x T transitions, env-major.
         let mut bonus = vec![0.0f32; b * t];
         if let Some(m) = self.intrinsic.as_mut() {
-            let mut obs = Vec::with_capacity(b * t * obs_len);
-            for u in unrolls {
-                obs.extend_from_slice(&u.obs[..t * obs_len]);
-            }
-            let cat = |f: fn(&Unroll) -> &[u8]| -> Vec<u8> {
-                unrolls.iter().flat_map(|u| f(u).iter().copied()).collect()
-            };
-            let next_obs = cat(|u| &u.next_obs);
-            let actions: Vec<u32> = unrolls.iter().flat_map(|u| u.actions.clone()).collect();
-            let effective: Vec<bool> = unrolls.iter().flat_map(|u| u.effective.clone()).collect();
-            let keys: Vec<u64> = unrolls
-                .iter()
-                .flat_map(|u| u.next_state_key.clone())
-                .collect();
-            let counts: Vec<u32> = unrolls
-                .iter()
-                .flat_map(|u| u.episodic_count.clone())
-                .collect();
-            let done: Vec<bool> = unrolls.iter().flat_map(|u| u.done.clone()).collect();
-            let batch = TransitionBatch {
-                view,
-                obs: &obs,
-                actions: &actions,
-                next_obs: &next_obs,
-                effective: &effective,
-                next_state_key: &keys,
-                episodic_count: &counts,
-                done: &done,
-            };
-            bonus = m.rewards(&batch).map_err(|e| e.to_string())?;
-            let l = m.update(&batch).map_err(|e| e.to_string())?;
+            let (r, l) = score_intrinsic(m.as_mut(), unrolls, view)?;
+            bonus = r;
             stats.intrinsic_forward = l.forward;
             stats.intrinsic_inverse = l.inverse;
-            stats.intrinsic = bonus.iter().sum::<f32>() / bonus.len() as f32;
+            stats.intrinsic = bonus.iter().sum::<f32>() / bonus.len().max(1) as f32;
         }
         let beta = self.cfg.intrinsic.coef();
         let rewards: Vec<f32> = unrolls
@@ -192,7 +162,11 @@ impl Learner {
         let refs: Vec<&Unroll> = unrolls.iter().collect();
         let state = stack_states(&refs, self.net.state_size(), d);
         let out = self.net.unroll(&obs, b, t + 1, state, &reset, d);
-        let log_pi = log_softmax(out.logits.clone().narrow(1, 0, t), 2);
+        let mut logits = out.logits.narrow(1, 0, t);
+        if let Some(bias) = mask_bias(unrolls, self.net.actions(), d) {
+            logits = logits + bias;
+        }
+        let log_pi = log_softmax(logits.clone(), 2);
         let actions = Tensor::<3, Int>::from_data(
             TensorData::new(
                 unrolls
@@ -245,7 +219,7 @@ impl Learner {
 
         let pg = (log_pi_a * adv).sum().neg();
         let baseline = (vs - values.narrow(1, 0, t)).powf_scalar(2.0).sum() * 0.5;
-        let pi = softmax(out.logits.narrow(1, 0, t), 2);
+        let pi = softmax(logits, 2);
         let neg_entropy = (pi * log_pi).sum();
         stats.pg = to_vec(pg.clone())[0];
         stats.baseline = to_vec(baseline.clone())[0];
