@@ -5,6 +5,9 @@
 //! - [`count`]: COUNT, `1 / sqrt(N(s'))` over training (Strehl & Littman 2008).
 //! - [`rnd`]: random network distillation (Burda et al. 2019).
 //! - [`ride`]: RIDE, impact in a learnt embedding (Raileanu & Rocktaschel 2020).
+//! - [`amigo`]: AMIGo's teacher (Campero et al. 2021): goal proposals, the threshold reward
+//!   schedule, the student's goal bonus (not yet a selectable bonus: the goal-conditioned
+//!   student is missing).
 //!
 //! A learner hands a method a [`TransitionBatch`] (the steps of its unrolls) and gets one
 //! unscaled bonus per transition; the coefficient `beta` of [`IntrinsicConfig::coef`] is applied
@@ -14,6 +17,7 @@
 //! train in [`IntrinsicReward::update`]. Episodic counts `N^tau(s_{t+1})` belong to an episode
 //! and so to the actor that plays it ([`EpisodicCounts`]); they arrive in the batch.
 
+pub mod amigo;
 pub mod count;
 pub mod dowham;
 mod nets;
