@@ -196,3 +196,19 @@ fn every_intrinsic_reward_plugs_in() {
         assert_eq!(out.last.intrinsic_forward.is_some(), learns, "{name}");
     }
 }
+
+#[test]
+fn rewardless_runs_count_the_episodes_that_solved_the_task() {
+    let cfg = ImpalaConfig {
+        rewardless: true,
+        intrinsic: IntrinsicConfig::Count(CountConfig::default()),
+        ..small("MiniGrid-Empty-5x5-v0", 4_000)
+    };
+    let out = train(&cfg, quiet()).unwrap();
+    assert!(out
+        .episodes
+        .iter()
+        .all(|e| e.episode_return == 0.0 && !e.success));
+    let solved = out.episodes.iter().filter(|e| e.task_solved).count();
+    assert!(solved > 0, "{} episodes, none solved", out.episodes.len());
+}

@@ -3,7 +3,7 @@
 use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
 use agir_grid::envs::{make, GridEnv};
 use agir_learn::impala::NetworkConfig;
-use agir_learn::intrinsic::FullStateKey;
+use agir_learn::intrinsic::FullState;
 use agir_learn::ppo::{train, train_on, PpoConfig};
 use agir_learn::progress::ProgressMode;
 
@@ -54,7 +54,7 @@ impl Env for Masked {
     }
 }
 
-impl FullStateKey for Masked {
+impl FullState for Masked {
     fn state_key(&self) -> u64 {
         self.0.state_key()
     }

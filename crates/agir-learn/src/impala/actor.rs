@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::network::{CoreState, PolicyNet};
 use crate::intrinsic::{
-    EpisodicCounts, FullStateKey, IntrinsicLosses, IntrinsicReward, TransitionBatch,
+    EpisodicCounts, FullState, IntrinsicLosses, IntrinsicReward, TransitionBatch,
 };
 use crate::nn::LstmState;
 use crate::nn::{cpu, to_vec};
@@ -66,10 +66,13 @@ pub struct EpisodeStats {
     pub length: u64,
     /// Ended by reaching the goal (terminated with a positive reward).
     pub success: bool,
+    /// The task's success condition held at some step ([`FullState::task_solved`]): in a
+    /// rewardless run, the episode would have collected the extrinsic reward.
+    pub task_solved: bool,
 }
 
 /// A vector of environments with their recurrent states, episodic counts and random stream.
-pub struct Actor<E: Env<Obs = u8, Action = u32> + FullStateKey> {
+pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
     envs: Vec<E>,
     /// Global index of each environment (for episode seeds).
     ids: Vec<u64>,
@@ -85,7 +88,7 @@ pub struct Actor<E: Env<Obs = u8, Action = u32> + FullStateKey> {
     device: Device,
 }
 
-impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Actor<E> {
+impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
     /// An actor over `envs`, whose global indices start at `first_id`; every environment's
     /// episodes are numbered from `first_episode` (0 for a new run; a resumed run passes its
     /// frame count, above any episode index used before). `stream` picks the action-sampling
@@ -213,6 +216,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Actor<E> {
                 u.next_state_key.push(key);
                 u.episodic_count.push(self.counts[i].visit(key));
                 let r = &mut self.running[i];
+                r.task_solved |= self.envs[i].task_solved();
                 r.episode_return += step.reward;
                 r.length += 1;
                 if step.done() {

@@ -27,16 +27,17 @@ use super::actor::{Actor, EpisodeStats, Unroll};
 use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
 use super::network::PolicyNet;
-use crate::intrinsic::FullStateKey;
+use crate::intrinsic::FullState;
 use crate::metrics::MetricsWriter;
 use crate::progress::{Progress, ProgressMode};
 
 /// The metric columns of an IMPALA run, in file order.
-pub const COLUMNS: [&str; 16] = [
+pub const COLUMNS: [&str; 17] = [
     "global_step",
     "frames",
     "charts/episodic_return",
     "charts/success_rate",
+    "charts/task_solved_rate",
     "charts/episode_length",
     "charts/SPS",
     "charts/learning_rate",
@@ -130,7 +131,7 @@ pub fn train_on<E, F>(
     make_env: F,
 ) -> Result<TrainOutcome, String>
 where
-    E: Env<Obs = u8, Action = u32> + FullStateKey + Send + 'static,
+    E: Env<Obs = u8, Action = u32> + FullState + Send + 'static,
     F: Fn(u64) -> Result<E, String>,
 {
     cfg.validate()?;
@@ -257,6 +258,7 @@ where
             if frames >= next_log || frames >= cfg.total_frames {
                 next_log = (frames / cfg.log_every + 1) * cfg.log_every;
                 let success = recent.iter().filter(|e| e.success).count() as f64 / n;
+                let solved = recent.iter().filter(|e| e.task_solved).count() as f64 / n;
                 let length = recent.iter().map(|e| e.length as f64).sum::<f64>() / n;
                 out.curve.push(CurvePoint {
                     frames,
@@ -270,6 +272,7 @@ where
                         .set("frames", frames as f64)
                         .set("charts/episodic_return", ret)
                         .set("charts/success_rate", success)
+                        .set("charts/task_solved_rate", solved)
                         .set("charts/episode_length", length)
                         .set("charts/SPS", sps)
                         .set("charts/learning_rate", stats.lr)
@@ -335,7 +338,7 @@ struct Published {
 type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>), String>;
 
 /// Where unrolls come from.
-enum Source<E: Env<Obs = u8, Action = u32> + FullStateKey> {
+enum Source<E: Env<Obs = u8, Action = u32> + FullState> {
     /// One actor run in turn with the learner on this thread.
     InTurn(Box<Actor<E>>, VecDeque<Unroll>),
     /// Actor threads.
@@ -347,7 +350,7 @@ enum Source<E: Env<Obs = u8, Action = u32> + FullStateKey> {
     },
 }
 
-impl<E: Env<Obs = u8, Action = u32> + FullStateKey> Source<E> {
+impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
     fn next_batch(
         &mut self,
         cfg: &ImpalaConfig,

@@ -29,7 +29,8 @@ use std::hash::{Hash, Hasher};
 use std::path::Path;
 
 use agir_grid::envs::{GridEnv, Rewardless};
-use agir_grid::world::GridWorld;
+use agir_grid::object::Kind;
+use agir_grid::world::{GridWorld, Success};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -83,7 +84,7 @@ pub struct TransitionBatch<'a> {
     /// The environment's `effective` feedback: the full state changed, `s_{t+1} != s_t`.
     pub effective: &'a [bool],
     /// A key of the full state `s_{t+1}` (grid, agent position and direction, carried object;
-    /// see [`FullStateKey`]), for counts over training.
+    /// see [`FullState`]), for counts over training.
     pub next_state_key: &'a [u64],
     /// `N^tau(s_{t+1})`: visits of `s_{t+1}` in the current episode, this one included (so at
     /// least 1), from [`EpisodicCounts`].
@@ -273,11 +274,31 @@ impl EpisodicCounts {
     }
 }
 
-/// Environments that can name their full underlying state (not just the observation), for
-/// state counts: two equal keys mean, up to hash collisions, the same state.
-pub trait FullStateKey {
-    /// A deterministic 64-bit key of the current full state.
+/// What a learner may ask an environment about its full underlying state (not just the
+/// observation): a key for state counts, and whether the task's success condition holds (for
+/// rewardless runs, where success pays nothing and ends nothing: thesis Table 3.1 counts the
+/// episodes that would have collected the extrinsic reward).
+pub trait FullState {
+    /// A deterministic 64-bit key of the current full state: two equal keys mean, up to hash
+    /// collisions, the same state.
     fn state_key(&self) -> u64;
+
+    /// Whether the task's success condition holds in the current state (false when unknown).
+    fn task_solved(&self) -> bool {
+        false
+    }
+}
+
+/// MiniGrid's success condition in `world`: the agent stands on a goal cell
+/// ([`Success::ReachGoal`]) or carries the target ([`Success::PickupTarget`]).
+pub fn grid_task_solved(world: &GridWorld) -> bool {
+    match world.success {
+        Success::ReachGoal => world
+            .grid
+            .get(world.agent_pos)
+            .is_some_and(|c| c.kind == Kind::Goal),
+        Success::PickupTarget => world.carrying.is_some_and(|c| c.target),
+    }
 }
 
 /// The key of a grid world's full state: the grid cells, the agent's position and direction and
@@ -294,15 +315,23 @@ pub fn grid_state_key(world: &GridWorld) -> u64 {
     h.finish()
 }
 
-impl FullStateKey for GridEnv {
+impl FullState for GridEnv {
     fn state_key(&self) -> u64 {
         grid_state_key(self.world())
     }
+
+    fn task_solved(&self) -> bool {
+        grid_task_solved(self.world())
+    }
 }
 
-impl FullStateKey for Rewardless {
+impl FullState for Rewardless {
     fn state_key(&self) -> u64 {
         grid_state_key(self.world())
+    }
+
+    fn task_solved(&self) -> bool {
+        grid_task_solved(self.world())
     }
 }
 
@@ -380,6 +409,23 @@ pub(crate) mod tests {
         assert_ne!(env.state_key(), k0);
         agir_core::Env::step(&mut env, &0, &mut obs).unwrap(); // turn left: back
         assert_eq!(env.state_key(), k0);
+    }
+
+    #[test]
+    fn rewardless_episodes_still_say_when_the_task_was_solved() {
+        // Empty-5x5: start (1, 1) facing right, goal at (3, 3).
+        let mut env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0")
+            .unwrap()
+            .rewardless();
+        let mut obs = vec![0; 147];
+        agir_core::Env::reset(&mut env, 0, &mut obs);
+        assert!(!env.task_solved());
+        // forward, forward, right, forward, forward: onto the goal.
+        for a in [2, 2, 1, 2, 2] {
+            let st = agir_core::Env::step(&mut env, &a, &mut obs).unwrap();
+            assert_eq!(st.reward, 0.0);
+        }
+        assert!(env.task_solved());
     }
 
     #[test]

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::PpoConfig;
 use crate::impala::{mask_bias, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll};
-use crate::intrinsic::FullStateKey;
+use crate::intrinsic::FullState;
 use crate::metrics::MetricsWriter;
 use crate::nn::{cpu, seeded, to_vec};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
@@ -120,7 +120,7 @@ pub fn train_on<E, F>(
     make_env: F,
 ) -> Result<PpoOutcome, String>
 where
-    E: Env<Obs = u8, Action = u32> + FullStateKey,
+    E: Env<Obs = u8, Action = u32> + FullState,
     F: Fn(u64) -> Result<E, String>,
 {
     cfg.validate()?;
