@@ -3,9 +3,16 @@
 //! padding 1, 32 channels, ELU]` layers, two fully connected layers of `width` (ReLU), an LSTM
 //! of `width`, and linear policy (logits) and value heads.
 //!
-//! Differences from the papers, all for CPU speed and all configurable: `width` defaults to 256
-//! (the papers: 1024; see the crate README's timing table for why), and the LSTM has one layer
-//! (RIDE's code stacks two).
+//! Differences from the papers, all for CPU speed and all configurable: `width` defaults to 128
+//! (the papers: 1024), and the LSTM has one layer (RIDE's code stacks two).
+//!
+//! Why 128: on the 2-core development machine (shared, load ~6), IMPALA with DoWhaM on
+//! MultiRoom-N7-S4 (T = 100, B = 32, one actor thread of 32 environments) ran at 3240 frames/s
+//! with width 128, 1255 with 256 and 97 with 1024; one learner forward + backward on 32 x 100
+//! steps took 0.47-0.94 s at 128, 0.96-1.5 s at 256 and 13-16 s at 1024
+//! (`examples/impala_network_timing.rs`). The RIDE budgets are 5-30 M frames, so the paper's
+//! width would take days per run here; 128 keeps a 5 M-frame run under an hour while leaving
+//! the LSTM ~40x the 7 actions and 32 conv features it summarises.
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
@@ -21,7 +28,7 @@ use crate::nn::{
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NetworkConfig {
-    /// Width of the fully connected layers and of the LSTM (papers: 1024; CPU default 256).
+    /// Width of the fully connected layers and of the LSTM (papers: 1024; CPU default 128).
     pub width: usize,
     /// Whether the core is an LSTM (true, the papers) or the FC output alone.
     pub lstm: bool,
@@ -30,7 +37,7 @@ pub struct NetworkConfig {
 impl Default for NetworkConfig {
     fn default() -> Self {
         NetworkConfig {
-            width: 256,
+            width: 128,
             lstm: true,
         }
     }
@@ -40,7 +47,7 @@ impl NetworkConfig {
     /// Checks the values, saying which is wrong.
     pub fn validate(&self) -> Result<(), String> {
         if self.width == 0 {
-            return Err("network.width must be > 0 (papers: 1024, CPU default 256)".into());
+            return Err("network.width must be > 0 (papers: 1024, CPU default 128)".into());
         }
         Ok(())
     }
