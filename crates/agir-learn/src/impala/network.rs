@@ -12,7 +12,7 @@
 //! steps took 0.47-0.94 s at 128, 0.96-1.5 s at 256 and 13-16 s at 1024
 //! (`examples/impala_network_timing.rs`). The RIDE budgets are 5-30 M frames, so the paper's
 //! width would take days per run here; 128 keeps a 5 M-frame run under an hour while leaving
-//! the LSTM ~40x the 7 actions and 32 conv features it summarises.
+//! the core four times wider than the 32 conv features it summarises.
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
