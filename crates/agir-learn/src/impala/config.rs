@@ -69,7 +69,8 @@ pub struct ImpalaConfig {
     pub intrinsic: IntrinsicConfig,
     /// Write a metrics row every this many frames.
     pub log_every: u64,
-    /// Write a checkpoint every this many frames (0: only at the end).
+    /// Write a checkpoint every this many frames (0: only at the end; 1 M by default, about six
+    /// minutes of a width-128 run on two cores).
     pub checkpoint_every: u64,
 }
 
@@ -101,7 +102,7 @@ impl Default for ImpalaConfig {
             network: NetworkConfig::default(),
             intrinsic: IntrinsicConfig::None,
             log_every: 10_000,
-            checkpoint_every: 0,
+            checkpoint_every: 1_000_000,
         }
     }
 }
