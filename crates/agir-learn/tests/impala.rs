@@ -212,3 +212,24 @@ fn rewardless_runs_count_the_episodes_that_solved_the_task() {
     let solved = out.episodes.iter().filter(|e| e.task_solved).count();
     assert!(solved > 0, "{} episodes, none solved", out.episodes.len());
 }
+
+#[test]
+fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
+    let want = [
+        ("none", 0.0, 5e-4),
+        ("dowham", 0.05, 5e-4),
+        ("count", 0.005, 1e-3),
+        ("rnd", 0.1, 1e-4),
+        ("ride", 0.5, 1e-3),
+    ];
+    for (method, beta, entropy) in want {
+        let path = dir.join(format!("impala-{method}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let cfg = ImpalaConfig::from_toml(&text).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+        assert_eq!(cfg.intrinsic.name(), method);
+        assert!((cfg.intrinsic.coef() - beta).abs() < 1e-9, "{method}");
+        assert!((cfg.entropy_cost - entropy).abs() < 1e-9, "{method}");
+        assert_eq!(cfg.decay_frames(), 100_000_000);
+    }
+}
