@@ -164,6 +164,10 @@ fn a_stopped_run_resumes_from_its_checkpoint() {
     };
     assert_eq!(used(&counts), 1_600);
     assert_eq!(used(&after), 3_200);
+    let visits: Vec<((u32, u32), u64)> =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("visits.json")).unwrap()).unwrap();
+    let total: u64 = visits.iter().map(|&(_, n)| n).sum();
+    assert!(total >= 3_200, "visits carried over the resume: {total}");
     let table = read_metrics(dir.join("metrics.csv")).unwrap();
     let frames: Vec<f64> = table
         .column("frames")
@@ -211,6 +215,21 @@ fn rewardless_runs_count_the_episodes_that_solved_the_task() {
         .all(|e| e.episode_return == 0.0 && !e.success));
     let solved = out.episodes.iter().filter(|e| e.task_solved).count();
     assert!(solved > 0, "{} episodes, none solved", out.episodes.len());
+    // Every step's agent cell is counted, and only floor cells of the 5x5 room (1..=3) appear.
+    let total: u64 = out.visits.iter().map(|&(_, n)| n).sum();
+    assert!(
+        total >= out.frames,
+        "{total} visits for {} frames",
+        out.frames
+    );
+    assert!(out
+        .visits
+        .iter()
+        .all(|&((x, y), _)| (1..=3).contains(&x) && (1..=3).contains(&y)));
+    assert!(
+        out.visits.iter().any(|&(c, _)| c == (3, 3)),
+        "the goal cell"
+    );
 }
 
 #[test]

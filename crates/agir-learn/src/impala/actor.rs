@@ -57,6 +57,9 @@ pub struct Unroll {
     pub policy_version: u64,
 }
 
+/// Visits of agent cells `(x, y)`, with counts.
+pub type Visits = Vec<((u32, u32), u64)>;
+
 /// A finished episode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeStats {
@@ -86,6 +89,7 @@ pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
     running: Vec<EpisodeStats>,
     rng: Xoshiro256PlusPlus,
     device: Device,
+    visits: std::collections::HashMap<(u32, u32), u64>,
 }
 
 impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
@@ -115,6 +119,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
             running: vec![EpisodeStats::default(); n],
             rng: Xoshiro256PlusPlus::seed_from_u64(splitmix64(seed ^ 0xAC70_5EED) ^ stream),
             device: cpu(false),
+            visits: std::collections::HashMap::new(),
         };
         for i in 0..n {
             a.start_episode(i);
@@ -130,6 +135,14 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
     /// Whether the actor has no environment.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+
+    /// The agent cells `s_{t+1}` visited since the last call, with their counts (sorted), for
+    /// state-visitation heatmaps.
+    pub fn take_visits(&mut self) -> Visits {
+        let mut v: Visits = self.visits.drain().collect();
+        v.sort_unstable();
+        v
     }
 
     fn start_episode(&mut self, i: usize) {
@@ -215,6 +228,9 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
                 u.effective.push(step.feedback.effective);
                 u.next_state_key.push(key);
                 u.episodic_count.push(self.counts[i].visit(key));
+                if let Some(c) = self.envs[i].agent_cell() {
+                    *self.visits.entry(c).or_insert(0) += 1;
+                }
                 let r = &mut self.running[i];
                 r.task_solved |= self.envs[i].task_solved();
                 r.episode_return += step.reward;

@@ -55,7 +55,9 @@ pub struct ImpalaConfig {
     pub entropy_cost: f32,
     /// Base learning rate (1e-4).
     pub lr: f64,
-    /// The optimiser (RMSprop, alpha 0.99, eps 1e-5, no momentum).
+    /// The optimiser (RMSprop, alpha 0.99, eps 1e-5, no momentum). An `[optimizer]` table
+    /// replaces the whole default: its missing keys take [`OptimizerConfig`]'s defaults
+    /// (eps 1e-8), so give `eps` too.
     pub optimizer: OptimizerConfig,
     /// Global-norm gradient clipping (40).
     pub grad_clip: f32,

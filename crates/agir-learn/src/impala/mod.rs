@@ -9,7 +9,9 @@ mod learner;
 mod network;
 mod train;
 
-pub use actor::{mask_bias, sample, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll};
+pub use actor::{
+    mask_bias, sample, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll, Visits,
+};
 pub use config::{ImpalaConfig, RewardClip};
 pub use learner::{LearnStats, Learner};
 pub use network::{CoreState, NetworkConfig, PolicyNet, PolicyOutput};

@@ -23,7 +23,7 @@ use agir_core::Env;
 use agir_grid::envs::{make, GridEnv};
 use serde::{Deserialize, Serialize};
 
-use super::actor::{Actor, EpisodeStats, Unroll};
+use super::actor::{Actor, EpisodeStats, Unroll, Visits};
 use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
 use super::network::PolicyNet;
@@ -96,6 +96,9 @@ pub struct TrainOutcome {
     pub mean_policy_lag: f64,
     /// The last learner step's statistics.
     pub last: LearnStats,
+    /// Visits of each agent cell `(x, y)` over the whole run (resumed runs included), sorted;
+    /// also written to `run_dir/visits.json`.
+    pub visits: Visits,
 }
 
 impl TrainOutcome {
@@ -197,9 +200,7 @@ where
             version: AtomicU64::new(learner.steps()),
             stop: AtomicBool::new(false),
         });
-        let (tx, rx) = sync_channel::<Result<(Vec<Unroll>, Vec<EpisodeStats>), String>>(
-            cfg.queue.div_ceil(per).max(1),
-        );
+        let (tx, rx) = sync_channel::<ActorMessage>(cfg.queue.div_ceil(per).max(1));
         let mut handles = Vec::new();
         for k in 0..cfg.actors {
             let mut actor = build_actor(k)?;
@@ -210,7 +211,9 @@ where
                         let n = shared.net.read().unwrap_or_else(|e| e.into_inner());
                         (n.clone(), shared.version.load(Ordering::Acquire))
                     };
-                    let r = actor.unroll(&net, version, t);
+                    let r = actor
+                        .unroll(&net, version, t)
+                        .map(|(u, e)| (u, e, actor.take_visits()));
                     let failed = r.is_err();
                     if tx.send(r).is_err() || failed {
                         break;
@@ -231,6 +234,8 @@ where
     let mut out = TrainOutcome::default();
     let mut recent: VecDeque<EpisodeStats> = state.recent.iter().copied().collect();
     let mut lag_sum = 0.0f64;
+    let mut visits: std::collections::BTreeMap<(u32, u32), u64> =
+        state.visits.iter().copied().collect();
     let mut next_log = (learner.frames() / cfg.log_every + 1) * cfg.log_every;
     let mut next_checkpoint = match cfg.checkpoint_every {
         0 => u64::MAX,
@@ -238,7 +243,10 @@ where
     };
     let result = (|| -> Result<(), String> {
         while learner.frames() < cfg.total_frames {
-            let (batch, episodes) = source.next_batch(cfg, &learner)?;
+            let (batch, episodes, seen) = source.next_batch(cfg, &learner)?;
+            for (c, n) in seen {
+                *visits.entry(c).or_insert(0) += n;
+            }
             for e in episodes {
                 if recent.len() == WINDOW {
                     recent.pop_front();
@@ -304,6 +312,7 @@ where
                     let st = LoopState {
                         resumes: state.resumes,
                         recent: recent.iter().copied().collect(),
+                        visits: visits.iter().map(|(&c, &n)| (c, n)).collect(),
                     };
                     write_checkpoint(&learner, &st, c)?;
                 }
@@ -318,6 +327,12 @@ where
     out.steps = learner.steps();
     out.sps = (out.frames - start_frames) as f64 / start.elapsed().as_secs_f64().max(1e-9);
     out.mean_policy_lag = lag_sum / (out.steps.max(1) as f64);
+    out.visits = visits.into_iter().collect();
+    if let Some(d) = opts.run_dir {
+        let json = serde_json::to_string(&out.visits).map_err(|e| e.to_string())?;
+        crate::summary::write_atomic(d.join("visits.json"), json.as_bytes())
+            .map_err(|e| e.to_string())?;
+    }
     Ok(out)
 }
 
@@ -326,6 +341,8 @@ where
 struct LoopState {
     resumes: u32,
     recent: Vec<EpisodeStats>,
+    #[serde(default)]
+    visits: Visits,
 }
 
 /// What the learner shares with actor threads.
@@ -335,7 +352,7 @@ struct Published {
     stop: AtomicBool,
 }
 
-type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>), String>;
+type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>, Visits), String>;
 
 /// Where unrolls come from.
 enum Source<E: Env<Obs = u8, Action = u32> + FullState> {
@@ -355,9 +372,10 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
         &mut self,
         cfg: &ImpalaConfig,
         learner: &Learner,
-    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>), String> {
+    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>, Visits), String> {
         let b = cfg.batch_size;
         let mut episodes = Vec::new();
+        let mut visits = Vec::new();
         match self {
             Source::InTurn(actor, pending) => {
                 if pending.len() < b {
@@ -366,19 +384,21 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
                         let (u, e) = actor.unroll(&net, learner.steps(), cfg.unroll_length)?;
                         pending.extend(u);
                         episodes.extend(e);
+                        visits.extend(actor.take_visits());
                     }
                 }
-                Ok((pending.drain(..b).collect(), episodes))
+                Ok((pending.drain(..b).collect(), episodes, visits))
             }
             Source::Threads { rx, pending, .. } => {
                 while pending.len() < b {
-                    let (u, e) = rx
+                    let (u, e, v) = rx
                         .recv()
                         .map_err(|_| "every actor thread stopped".to_string())??;
                     pending.extend(u);
                     episodes.extend(e);
+                    visits.extend(v);
                 }
-                Ok((pending.drain(..b).collect(), episodes))
+                Ok((pending.drain(..b).collect(), episodes, visits))
             }
         }
     }

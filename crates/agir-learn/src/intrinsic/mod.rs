@@ -287,6 +287,17 @@ pub trait FullState {
     fn task_solved(&self) -> bool {
         false
     }
+
+    /// The agent's cell `(x, y)` in the full grid, for state-visitation heatmaps (thesis
+    /// Fig. 3.8, 3.11); `None` when the environment has no such notion.
+    fn agent_cell(&self) -> Option<(u32, u32)> {
+        None
+    }
+}
+
+fn grid_agent_cell(world: &GridWorld) -> Option<(u32, u32)> {
+    let p = world.agent_pos;
+    (p.x >= 0 && p.y >= 0).then_some((p.x as u32, p.y as u32))
 }
 
 /// MiniGrid's success condition in `world`: the agent stands on a goal cell
@@ -323,6 +334,10 @@ impl FullState for GridEnv {
     fn task_solved(&self) -> bool {
         grid_task_solved(self.world())
     }
+
+    fn agent_cell(&self) -> Option<(u32, u32)> {
+        grid_agent_cell(self.world())
+    }
 }
 
 impl FullState for Rewardless {
@@ -332,6 +347,10 @@ impl FullState for Rewardless {
 
     fn task_solved(&self) -> bool {
         grid_task_solved(self.world())
+    }
+
+    fn agent_cell(&self) -> Option<(u32, u32)> {
+        grid_agent_cell(self.world())
     }
 }
 
