@@ -26,8 +26,9 @@
 //! - **Effective test.** The environment's `effective` feedback (agent position, direction,
 //!   carried object or a grid cell changed), the code's oracle (`change_treshold = -1`).
 //! - **Count order.** A batch's transitions are added to `U` and `I` before its bonuses are
-//!   computed (so `U(a_t) >= 1` whenever `a_t` is scored). The counts never forget (the code's
-//!   `FlatHisto`; its optional sliding window is not implemented).
+//!   computed (so `U(a_t) >= 1` whenever `a_t` is scored). By default the counts never forget
+//!   (the code's `FlatHisto`); `window > 0` keeps only the last `window` transitions (its
+//!   `WindowedHisto`, `--histogram_length`).
 
 use std::path::Path;
 
@@ -85,6 +86,8 @@ pub struct DowhamConfig {
     pub coef: f32,
     /// The shape of `B`.
     pub decay: UsefulnessDecay,
+    /// Count only the last `window` transitions (0: all of training, the authors' setting).
+    pub window: usize,
 }
 
 impl Default for DowhamConfig {
@@ -92,6 +95,7 @@ impl Default for DowhamConfig {
         DowhamConfig {
             coef: 0.05,
             decay: UsefulnessDecay::default(),
+            window: 0,
         }
     }
 }
@@ -157,6 +161,8 @@ pub fn dowham_bonus(
 pub struct Dowham {
     cfg: DowhamConfig,
     counts: ActionCounts,
+    /// The transitions inside the window, oldest first (empty without a window).
+    recent: std::collections::VecDeque<(u32, bool)>,
 }
 
 impl Dowham {
@@ -169,6 +175,7 @@ impl Dowham {
                 used: vec![0; actions],
                 effective: vec![0; actions],
             },
+            recent: std::collections::VecDeque::new(),
         })
     }
 
@@ -192,6 +199,15 @@ impl IntrinsicReward for Dowham {
         for (&a, &e) in batch.actions.iter().zip(batch.effective) {
             self.counts.used[a as usize] += 1;
             self.counts.effective[a as usize] += u64::from(e);
+            if self.cfg.window > 0 {
+                self.recent.push_back((a, e));
+                if self.recent.len() > self.cfg.window {
+                    if let Some((old, was)) = self.recent.pop_front() {
+                        self.counts.used[old as usize] -= 1;
+                        self.counts.effective[old as usize] -= u64::from(was);
+                    }
+                }
+            }
         }
         Ok((0..batch.len())
             .map(|i| {
@@ -210,7 +226,12 @@ impl IntrinsicReward for Dowham {
     fn save(&self, dir: &Path) -> Result<(), String> {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        let json = serde_json::to_string(&self.counts).map_err(|e| e.to_string())?;
+        let json = serde_json::json!({
+            "used": self.counts.used,
+            "effective": self.counts.effective,
+            "recent": self.recent,
+        })
+        .to_string();
         crate::summary::write_atomic(dir.join("dowham.json"), json.as_bytes())
             .map_err(|e| e.to_string())
     }
@@ -219,8 +240,19 @@ impl IntrinsicReward for Dowham {
         let p = dir.join("dowham.json");
         let text =
             std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-        let counts: ActionCounts =
+        #[derive(Deserialize)]
+        struct Saved {
+            used: Vec<u64>,
+            effective: Vec<u64>,
+            #[serde(default)]
+            recent: std::collections::VecDeque<(u32, bool)>,
+        }
+        let saved: Saved =
             serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", p.display()))?;
+        let counts = ActionCounts {
+            used: saved.used,
+            effective: saved.effective,
+        };
         if counts.used.len() != self.counts.used.len() {
             return Err(format!(
                 "{} counts {} actions, this run has {}",
@@ -230,6 +262,7 @@ impl IntrinsicReward for Dowham {
             ));
         }
         self.counts = counts;
+        self.recent = saved.recent;
         Ok(())
     }
 }
@@ -286,6 +319,7 @@ mod tests {
         let cfg = DowhamConfig {
             coef: 0.05,
             decay: UsefulnessDecay::Thesis { eta: 4.0 },
+            window: 0,
         };
         let mut m = Dowham::new(cfg, 7).unwrap();
         // Action 3 (pickup) used 4 times, effective once; action 2 (forward) effective twice.
@@ -308,6 +342,35 @@ mod tests {
         let o2 = Owned::new(&[3], &[true], &[5], &[1]);
         let r2 = m.rewards(&o2.batch()).unwrap();
         assert!(r2[0] > 0.3, "{r2:?}");
+    }
+
+    #[test]
+    fn a_window_forgets_the_oldest_transitions() {
+        let cfg = DowhamConfig {
+            window: 3,
+            ..DowhamConfig::default()
+        };
+        let mut m = Dowham::new(cfg, 7).unwrap();
+        // Pickup ineffective three times, then effective twice: the window holds the last 3.
+        let o = Owned::new(
+            &[3, 3, 3, 3, 3],
+            &[false, false, false, true, true],
+            &[1; 5],
+            &[1; 5],
+        );
+        m.rewards(&o.batch()).unwrap();
+        assert_eq!((m.counts().used[3], m.counts().effective[3]), (3, 2));
+        let dir = std::env::temp_dir().join(format!("agir-dowham-w-{}", std::process::id()));
+        m.save(&dir).unwrap();
+        let mut n = Dowham::new(m.cfg.clone(), 7).unwrap();
+        n.load(&dir).unwrap();
+        let one = Owned::new(&[3], &[true], &[1], &[1]);
+        // Both forget the same oldest (ineffective) use: U = 3, I = 3.
+        n.rewards(&one.batch()).unwrap();
+        m.rewards(&one.batch()).unwrap();
+        assert_eq!(n.counts(), m.counts());
+        assert_eq!((n.counts().used[3], n.counts().effective[3]), (3, 3));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
