@@ -5,13 +5,19 @@
 //!
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
+//! - [`impala`]: IMPALA actor-critic with V-trace, actors on threads, the RIDE/TorchBeast
+//!   MiniGrid network, intrinsic rewards plugged in.
+//! - [`intrinsic`]: intrinsic rewards behind one interface: DoWhaM (thesis 3.4), COUNT, RND,
+//!   RIDE.
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
 //! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
 //! - [`optim`]: RMSprop and Adam, learning-rate schedules, global-norm gradient clipping.
+//! - [`returns`]: V-trace (IMPALA) and GAE as pure functions over time-indexed slices.
 //! - [`replay`]: experience replay, uniform and prioritised (sum-tree), n-step returns, frame
 //!   stacks stored without duplicated frames.
 //! - [`metrics`]: per-run `metrics.csv` with stable namespaced columns, resumable without
 //!   duplicated rows, and read back for reports.
+//! - [`ppo`]: PPO (clipped surrogate, GAE, value clipping, action masks) on IMPALA's rollouts.
 //! - [`progress`]: progress bar of a long run (frames, SPS, latest return), plain lines in logs.
 //! - [`plot`]: figures as PNG/SVG: curves with a standard-deviation band over seeds, panels,
 //!   grouped bars, heatmaps.
@@ -20,11 +26,15 @@
 
 pub mod checkpoint;
 pub mod dqn;
+pub mod impala;
+pub mod intrinsic;
 pub mod losses;
 pub mod metrics;
 pub mod nn;
 pub mod optim;
 pub mod plot;
+pub mod ppo;
 pub mod progress;
 pub mod replay;
+pub mod returns;
 pub mod summary;
