@@ -1,5 +1,5 @@
 //! DQN and DQN-F on a generated text game at smoke scale (thesis 2.5.2, Fig. 2.9): the frontier
-//! loss keeps the greedy policy off the commands the game refuses.
+//! loss keeps the agent off the commands the game refuses while it learns.
 
 use std::sync::Arc;
 
@@ -64,5 +64,7 @@ fn dqn_f_takes_fewer_refused_commands_than_dqn_on_a_text_game() {
         forbidden[0], forbidden[1]
     );
     eprintln!("{msg}");
-    assert!(forbidden[1].1 < forbidden[0].1, "{msg}");
+    // Fig. 2.9 (left): refused commands taken while learning, over the last 100 episodes.
+    assert!(forbidden[1].0 < 0.5 * forbidden[0].0, "{msg}");
+    assert!(forbidden[1].1 <= forbidden[0].1, "{msg}");
 }
