@@ -9,6 +9,14 @@ use agir_learn::metrics::read_metrics;
 use agir_learn::progress::ProgressMode;
 use rand::SeedableRng;
 
+/// Runs in this file take turns: the backend's thread pool is shared by the tests of one binary,
+/// and overlapping runs split their float reductions differently, which changes learning curves.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn quiet() -> RunOptions<'static> {
     RunOptions {
         progress: ProgressMode::Hidden,
@@ -59,6 +67,7 @@ fn random_return(env_id: &str, episodes: u64) -> f64 {
 
 #[test]
 fn learns_empty_5x5_and_beats_a_random_policy() {
+    let _serial = serial();
     let env = "MiniGrid-Empty-5x5-v0";
     let random = random_return(env, 300);
     let cfg = small(env, 40_000);
@@ -80,6 +89,7 @@ fn learns_empty_5x5_and_beats_a_random_policy() {
 
 #[test]
 fn the_same_seed_gives_the_same_run() {
+    let _serial = serial();
     let cfg = small("MiniGrid-Empty-5x5-v0", 2_000);
     let a = train(&cfg, quiet()).unwrap();
     let b = train(&cfg, quiet()).unwrap();
@@ -99,6 +109,7 @@ fn the_same_seed_gives_the_same_run() {
 
 #[test]
 fn actor_threads_feed_the_learner_and_the_lag_is_logged() {
+    let _serial = serial();
     let dir = std::env::temp_dir().join(format!("agir-impala-threads-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let cfg = ImpalaConfig {
@@ -130,6 +141,7 @@ fn actor_threads_feed_the_learner_and_the_lag_is_logged() {
 
 #[test]
 fn a_stopped_run_resumes_from_its_checkpoint() {
+    let _serial = serial();
     let dir = std::env::temp_dir().join(format!("agir-impala-resume-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let opts = RunOptions {
@@ -181,6 +193,7 @@ fn a_stopped_run_resumes_from_its_checkpoint() {
 
 #[test]
 fn every_intrinsic_reward_plugs_in() {
+    let _serial = serial();
     for intrinsic in [
         IntrinsicConfig::Dowham(DowhamConfig::default()),
         IntrinsicConfig::Count(CountConfig::default()),
@@ -203,6 +216,7 @@ fn every_intrinsic_reward_plugs_in() {
 
 #[test]
 fn rewardless_runs_count_the_episodes_that_solved_the_task() {
+    let _serial = serial();
     let cfg = ImpalaConfig {
         rewardless: true,
         intrinsic: IntrinsicConfig::Count(CountConfig::default()),
@@ -234,6 +248,7 @@ fn rewardless_runs_count_the_episodes_that_solved_the_task() {
 
 #[test]
 fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
+    let _serial = serial();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
     let want = [
         ("none", 0.0, 5e-4),

@@ -7,6 +7,14 @@ use agir_learn::intrinsic::FullState;
 use agir_learn::ppo::{train, train_on, PpoConfig};
 use agir_learn::progress::ProgressMode;
 
+/// Runs in this file take turns: the backend's thread pool is shared by the tests of one binary,
+/// and overlapping runs split their float reductions differently, which changes learning curves.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn small(frames: u64) -> PpoConfig {
     PpoConfig {
         env: "MiniGrid-Empty-5x5-v0".into(),
@@ -62,6 +70,7 @@ impl FullState for Masked {
 
 #[test]
 fn learns_empty_5x5() {
+    let _serial = serial();
     let t = std::time::Instant::now();
     let out = train(&small(30_000), None, ProgressMode::Hidden).unwrap();
     let r = out.recent_return(100);
@@ -77,6 +86,7 @@ fn learns_empty_5x5() {
 
 #[test]
 fn masked_actions_are_never_taken_and_the_task_is_still_learnt() {
+    let _serial = serial();
     let out = train_on(&small(20_000), None, ProgressMode::Hidden, |_| {
         make("MiniGrid-Empty-5x5-v0")
             .map(Masked)
@@ -89,6 +99,7 @@ fn masked_actions_are_never_taken_and_the_task_is_still_learnt() {
 
 #[test]
 fn the_same_seed_gives_the_same_run() {
+    let _serial = serial();
     let a = train(&small(1_024), None, ProgressMode::Hidden).unwrap();
     let b = train(&small(1_024), None, ProgressMode::Hidden).unwrap();
     assert_eq!(a.last, b.last);
