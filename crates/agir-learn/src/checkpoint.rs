@@ -25,3 +25,27 @@ pub fn load_module<M: Module>(module: &mut M, path: &Path) -> Result<(), String>
         .map(|_| ())
         .map_err(|e| format!("cannot load {}: {e}", path.display()))
 }
+
+/// Writes a checkpoint directory atomically: `fill` writes the files into a fresh sibling
+/// directory, `loop_state` goes beside them as `loop.json`, then the new directory is swapped into
+/// place, so that a crash leaves either the old checkpoint or the new one, never a mix.
+pub fn write_dir_atomic<S: serde::Serialize>(
+    dir: &Path,
+    loop_state: &S,
+    fill: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
+    let tmp = dir.with_extension("tmp");
+    let old = dir.with_extension("old");
+    let _ = std::fs::remove_dir_all(&tmp);
+    fill(&tmp)?;
+    let json = serde_json::to_string(loop_state).map_err(|e| e.to_string())?;
+    crate::summary::write_atomic(tmp.join("loop.json"), json.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let _ = std::fs::remove_dir_all(&old);
+    if dir.exists() {
+        std::fs::rename(dir, &old).map_err(|e| format!("cannot move {}: {e}", dir.display()))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(|e| format!("cannot move {}: {e}", tmp.display()))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
+}

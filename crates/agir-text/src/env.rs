@@ -90,6 +90,8 @@ pub struct TextEnv {
     admissible_after: Vec<crate::ActionInst>,
     admissible_unchanged: bool,
     last_feedback: String,
+    description: String,
+    inventory: String,
 }
 
 /// Why an environment could not be built.
@@ -149,6 +151,8 @@ impl TextEnv {
             admissible_after: Vec::new(),
             admissible_unchanged: false,
             last_feedback: String::new(),
+            description: String::new(),
+            inventory: String::new(),
         })
     }
 
@@ -183,30 +187,22 @@ impl TextEnv {
         self.admissible_unchanged
     }
 
-    fn write_obs(&self, feedback: &str, obs: &mut [u32]) {
+    /// Tokenizes the last feedback, the room description and the inventory into `obs`.
+    fn write_obs(&mut self, obs: &mut [u32]) {
         let t = self.cfg.tokens;
-        let mut ids = [0u16; 256];
-        let texts = [
-            feedback.to_string(),
-            self.session.description(),
-            self.session.inventory(),
-        ];
-        for (f, text) in texts.iter().enumerate() {
-            let dst = &mut obs[f * t..(f + 1) * t];
-            if t <= ids.len() {
-                self.vocab.encode_into(text, &mut ids[..t]);
-                for (d, &s) in dst.iter_mut().zip(&ids[..t]) {
-                    *d = u32::from(s);
-                }
-            } else {
-                let mut long = vec![0u16; t];
-                self.vocab.encode_into(text, &mut long);
-                for (d, &s) in dst.iter_mut().zip(&long) {
-                    *d = u32::from(s);
-                }
-            }
+        self.session.description_into(&mut self.description);
+        self.session.inventory_into(&mut self.inventory);
+        let texts = [&self.last_feedback, &self.description, &self.inventory];
+        for (text, dst) in texts.into_iter().zip(obs.chunks_exact_mut(t)) {
+            self.vocab.encode_into(text, dst);
         }
     }
+}
+
+/// The sorted admissible rule instances of `session`'s state, into `out`.
+fn sorted_admissible(session: &Session, out: &mut Vec<crate::ActionInst>) {
+    session.admissible_actions_into(out);
+    out.sort_unstable();
 }
 
 impl Env for TextEnv {
@@ -226,11 +222,11 @@ impl Env for TextEnv {
     /// Text games have no randomness: every reset starts the same game; `seed` is unused.
     fn reset(&mut self, _seed: u64, obs: &mut [u32]) {
         self.session = Session::new(self.game.clone());
-        let opening = self.session.reset();
+        self.last_feedback = self.session.reset();
         self.steps = 0;
         self.admissible_unchanged = false;
-        self.write_obs(&opening, obs);
-        self.last_feedback = opening;
+        sorted_admissible(&self.session, &mut self.admissible_after);
+        self.write_obs(obs);
     }
 
     fn check_action(&self, action: &u32) -> Result<(), SpaceError> {
@@ -249,23 +245,21 @@ impl Env for TextEnv {
         self.check_action(action)?;
         self.before.clear();
         self.before.extend_from_slice(self.session.world().facts());
-        self.session
-            .admissible_actions_into(&mut self.admissible_before);
-        self.admissible_before.sort_unstable();
+        // The admissible set before this step is the one computed after the previous step (or
+        // at reset).
+        std::mem::swap(&mut self.admissible_before, &mut self.admissible_after);
         let out = self.session.step_parsed(&self.parsed[*action as usize]);
         self.steps += 1;
         let effective = self.session.world().facts() != self.before.as_slice();
-        self.session
-            .admissible_actions_into(&mut self.admissible_after);
-        self.admissible_after.sort_unstable();
+        sorted_admissible(&self.session, &mut self.admissible_after);
         self.admissible_unchanged = self.admissible_after == self.admissible_before;
         let reward = match self.cfg.reward {
             RewardKind::Intermediate => f64::from(out.intermediate_reward),
             RewardKind::Score => out.reward as f64,
         };
         let terminated = out.done;
-        self.write_obs(&out.feedback, obs);
         self.last_feedback = out.feedback;
+        self.write_obs(obs);
         Ok(Step {
             reward,
             terminated,

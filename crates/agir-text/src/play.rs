@@ -175,15 +175,28 @@ impl Session {
     /// What `look` would print now (TextWorld's `description`).
     pub fn description(&self) -> String {
         let mut s = String::new();
-        text::room_description(&self.game, &self.world, self.room(), &mut s);
+        self.description_into(&mut s);
         s.trim().to_string()
+    }
+
+    /// [`Session::description`] into `out` (cleared first), untrimmed; no allocation once `out`
+    /// has grown.
+    pub fn description_into(&self, out: &mut String) {
+        out.clear();
+        text::room_description(&self.game, &self.world, self.room(), out);
     }
 
     /// What `inventory` would print now.
     pub fn inventory(&self) -> String {
         let mut s = String::new();
-        text::inventory(&self.game, &self.world, &mut s);
+        self.inventory_into(&mut s);
         s
+    }
+
+    /// [`Session::inventory`] into `out` (cleared first); no allocation once `out` has grown.
+    pub fn inventory_into(&self, out: &mut String) {
+        out.clear();
+        text::inventory(&self.game, &self.world, out);
     }
 
     /// The remaining winning policy as commands: the quests' policies, in quest order.

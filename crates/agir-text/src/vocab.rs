@@ -209,18 +209,19 @@ impl Vocabulary {
         self.words.get(usize::from(id)).map(String::as_str)
     }
 
-    /// Tokenizes `text` into `out`: its first `out.len()` words' ids, then padding. Returns the
-    /// number of words the text had (more than `out.len()` when it was cut). Allocates nothing.
-    pub fn encode_into(&self, text: &str, out: &mut [u16]) -> usize {
+    /// Tokenizes `text` into `out` (`u16` ids, or any wider integer): its first `out.len()`
+    /// words' ids, then padding. Returns the number of words the text had (more than
+    /// `out.len()` when it was cut). Allocates nothing.
+    pub fn encode_into<T: From<u16>>(&self, text: &str, out: &mut [T]) -> usize {
         let mut n = 0usize;
         for_each_word(text, |w| {
             if n < out.len() {
-                out[n] = w.map_or(Self::UNK, |w| self.id(w));
+                out[n] = T::from(w.map_or(Self::UNK, |w| self.id(w)));
             }
             n += 1;
         });
         for slot in out.iter_mut().skip(n) {
-            *slot = Self::PAD;
+            *slot = T::from(Self::PAD);
         }
         n
     }

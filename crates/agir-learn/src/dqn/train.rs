@@ -408,20 +408,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
     Ok((out, agent))
 }
 
-/// Writes a checkpoint atomically: into a fresh sibling directory, then swapped into place.
+/// Writes a checkpoint atomically (see [`crate::checkpoint::write_dir_atomic`]).
 fn write_checkpoint(agent: &DqnAgent, st: &LoopState, dir: &Path) -> Result<(), String> {
-    let tmp = dir.with_extension("tmp");
-    let old = dir.with_extension("old");
-    let _ = std::fs::remove_dir_all(&tmp);
-    agent.save_checkpoint(&tmp)?;
-    let json = serde_json::to_string(st).map_err(|e| e.to_string())?;
-    crate::summary::write_atomic(tmp.join("loop.json"), json.as_bytes())
-        .map_err(|e| e.to_string())?;
-    let _ = std::fs::remove_dir_all(&old);
-    if dir.exists() {
-        std::fs::rename(dir, &old).map_err(|e| format!("cannot move {}: {e}", dir.display()))?;
-    }
-    std::fs::rename(&tmp, dir).map_err(|e| format!("cannot move {}: {e}", tmp.display()))?;
-    let _ = std::fs::remove_dir_all(&old);
-    Ok(())
+    crate::checkpoint::write_dir_atomic(dir, st, |tmp| agent.save_checkpoint(tmp))
 }
