@@ -4,7 +4,9 @@
 use agir_core::seed::episode_seed;
 use agir_core::Env;
 use agir_learn::impala::{sample, train, ImpalaConfig, NetworkConfig, RunOptions};
-use agir_learn::intrinsic::{CountConfig, DowhamConfig, IntrinsicConfig, RideConfig, RndConfig};
+use agir_learn::intrinsic::{
+    AmigoConfig, CountConfig, DowhamConfig, IntrinsicConfig, RideConfig, RndConfig,
+};
 use agir_learn::metrics::read_metrics;
 use agir_learn::progress::ProgressMode;
 use rand::SeedableRng;
@@ -180,6 +182,14 @@ fn a_stopped_run_resumes_from_its_checkpoint() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("visits.json")).unwrap()).unwrap();
     let total: u64 = visits.iter().map(|&(_, n)| n).sum();
     assert!(total >= 3_200, "visits carried over the resume: {total}");
+    let explored = agir_learn::impala::Exploration::read(&dir).unwrap();
+    assert_eq!(explored.frames, 3_200);
+    assert_eq!(
+        explored.episodes,
+        (first.episodes.len() + second.episodes.len()) as u64,
+        "episode counts carried over the resume"
+    );
+    assert!(explored.action_uses.iter().sum::<u64>() >= 3_200);
     let table = read_metrics(dir.join("metrics.csv")).unwrap();
     let frames: Vec<f64> = table
         .column("frames")
@@ -215,6 +225,55 @@ fn every_intrinsic_reward_plugs_in() {
 }
 
 #[test]
+fn amigo_students_are_paid_for_teacher_goals_and_the_teacher_is_checkpointed() {
+    let _serial = serial();
+    let dir = std::env::temp_dir().join(format!("agir-impala-amigo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = ImpalaConfig {
+        rewardless: true,
+        intrinsic: IntrinsicConfig::Amigo(AmigoConfig {
+            teacher_batch: 4,
+            ..AmigoConfig::default()
+        }),
+        log_every: 160,
+        ..small("MiniGrid-Empty-5x5-v0", 3_200)
+    };
+    let opts = RunOptions {
+        run_dir: Some(&dir),
+        resume: true,
+        progress: ProgressMode::Hidden,
+    };
+    let out = train(&cfg, opts).unwrap();
+    assert_eq!(out.frames, 3_200);
+    // In a 3x3 room the student walks onto some of the teacher's goals: the bonus was paid.
+    let table = read_metrics(dir.join("metrics.csv")).unwrap();
+    let paid: f64 = table
+        .column("charts/intrinsic_reward")
+        .unwrap()
+        .into_iter()
+        .flatten()
+        .sum();
+    assert!(paid > 0.0, "no goal reached in {} frames", out.frames);
+    // The teacher learnt (its batches of 4 outcomes) and was saved with the learner.
+    let teacher: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("checkpoint/amigo_teacher.json")).unwrap(),
+    )
+    .unwrap();
+    let schedule = &teacher["schedule"];
+    assert!(
+        schedule["t_star"].as_u64().unwrap() > 7 || schedule["streak"].as_u64().unwrap() > 0,
+        "the threshold schedule saw teacher batches: {teacher}"
+    );
+    // And a resumed run loads it back.
+    let more = ImpalaConfig {
+        total_frames: 4_800,
+        ..cfg
+    };
+    assert_eq!(train(&more, opts).unwrap().frames, 4_800);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn rewardless_runs_count_the_episodes_that_solved_the_task() {
     let _serial = serial();
     let cfg = ImpalaConfig {
@@ -244,6 +303,22 @@ fn rewardless_runs_count_the_episodes_that_solved_the_task() {
         out.visits.iter().any(|&(c, _)| c == (3, 3)),
         "the goal cell"
     );
+    // The exploration record: every episode and every action use is counted.
+    let e = &out.exploration;
+    assert_eq!(e.episodes, out.episodes.len() as u64);
+    assert_eq!(e.task_solved_episodes, solved as u64);
+    assert_eq!(e.success_episodes, 0);
+    assert_eq!(e.action_uses.len(), 7);
+    assert!(e.action_uses.iter().sum::<u64>() >= out.frames);
+    assert!(e
+        .action_uses
+        .iter()
+        .zip(&e.action_effective_uses)
+        .all(|(u, i)| i <= u));
+    // Turning always changes the state; `done` never does.
+    assert_eq!(e.action_effective_uses[0], e.action_uses[0]);
+    assert_eq!(e.action_effective_uses[6], 0);
+    assert_eq!(e.grid, Some((5, 5)));
 }
 
 #[test]
@@ -256,6 +331,7 @@ fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
         ("count", 0.005, 1e-3),
         ("rnd", 0.1, 1e-4),
         ("ride", 0.5, 1e-3),
+        ("amigo", 1.0, 5e-4),
     ];
     for (method, beta, entropy) in want {
         let path = dir.join(format!("impala-{method}.toml"));

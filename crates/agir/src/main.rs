@@ -100,9 +100,26 @@ enum Command {
     },
     /// Reproduce an experiment of the thesis with several seeds.
     Repro {
-        /// Which: dqn-f-grid (DQN vs DQN-F on ForbiddenRooms, Fig. 2.8 and 2.10) or dqn-f-text
-        /// (on a generated text game, Fig. 2.9).
+        /// Which: dqn-f-grid (DQN vs DQN-F on ForbiddenRooms, Fig. 2.8 and 2.10), dqn-f-text
+        /// (on a generated text game, Fig. 2.9) or dowham (IMPALA with each intrinsic reward
+        /// on --env, Fig. 3.7; runs resume from their checkpoints when run again).
         experiment: String,
+        /// dowham: the environment id.
+        #[arg(long, default_value = "MiniGrid-MultiRoom-N7-S4-v0")]
+        env: String,
+        /// dowham: the methods, comma-separated.
+        #[arg(long, default_value = "dowham,count,rnd,ride,amigo,none")]
+        methods: String,
+        /// dowham: frames per run (default: the scale's; smoke 40000, paper the reference
+        /// budget of the environment).
+        #[arg(long)]
+        frames: Option<u64>,
+        /// dowham: train without the extrinsic reward (thesis 3.6.2).
+        #[arg(long)]
+        rewardless: bool,
+        /// dowham: override a config value of every run, e.g. --set network.width=256.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
         /// smoke (minutes) or paper (the authors' budget).
         #[arg(long, default_value = "smoke")]
         scale: String,
@@ -115,6 +132,11 @@ enum Command {
         /// Runs trained at the same time.
         #[arg(long, default_value_t = 1)]
         jobs: usize,
+    },
+    /// Analyse training runs.
+    Analyse {
+        #[command(subcommand)]
+        what: AnalyseWhat,
     },
     /// Benchmarks.
     Bench {
@@ -135,6 +157,33 @@ enum Suite {
     Textworld {
         /// Folders, `X.game.json` or `X.trace.jsonl` files.
         files: Vec<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum AnalyseWhat {
+    /// What IMPALA runs explored: state-visitation heatmaps over the full grid, per-action
+    /// uses U(a) and effective uses I(a), and the share of episodes that solved the task (in a
+    /// rewardless run: would have collected the extrinsic reward).
+    Exploration {
+        /// Run directories, or directories holding them (an `agir repro dowham` output).
+        runs: Vec<PathBuf>,
+        /// Where the figures and exploration.json go.
+        #[arg(long, default_value = "runs/analysis")]
+        out: PathBuf,
+    },
+    /// The bonus each run's trained intrinsic reward pays along one scripted trajectory
+    /// (thesis Fig. 3.10): to the nearest object, pick it up, drop it, pick it up, to the
+    /// nearest door, open it, walk through.
+    ForcedPath {
+        /// Run directories (of one environment), or directories holding them.
+        runs: Vec<PathBuf>,
+        /// Level seed of the scripted trajectory.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Where forced-path.png and forced-path.json go.
+        #[arg(long, default_value = "runs/analysis")]
+        out: PathBuf,
     },
 }
 
@@ -174,6 +223,25 @@ enum BenchWhat {
         /// Seconds of measurement per mode.
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// IMPALA training throughput on MultiRoom-N7-S4 (no intrinsic reward): frames/s end to
+    /// end, the learner step, and where the time goes.
+    Impala {
+        /// Frames of the run.
+        #[arg(long, default_value_t = 200_000)]
+        frames: u64,
+        /// CPU threads of the backend's pool.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Network width (default 128; the papers' 1024).
+        #[arg(long, default_value_t = 128)]
+        width: usize,
+        /// Actor threads (0: actor and learner in turn on one thread).
+        #[arg(long, default_value_t = 1)]
+        actors: usize,
         /// One JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -249,8 +317,33 @@ fn main() -> ExitCode {
             seeds,
             out,
             jobs,
+            env,
+            methods,
+            frames,
+            rewardless,
+            sets,
         } => match experiment.as_str() {
+            "dowham" => commands::repro_dowham::parse_methods(&methods).and_then(|methods| {
+                commands::repro_dowham::run(&commands::repro_dowham::Request {
+                    env: &env,
+                    methods,
+                    scale: &scale,
+                    seeds,
+                    frames,
+                    rewardless,
+                    sets: &sets,
+                    out: &out,
+                    jobs,
+                    command: std::env::args().collect::<Vec<_>>().join(" "),
+                })
+            }),
             name @ ("dqn-f-grid" | "dqn-f-text") => {
+                if frames.is_some() || rewardless || !sets.is_empty() {
+                    return fail(anyhow::anyhow!(
+                        "--frames, --rewardless and --set belong to `agir repro dowham`; \
+                         {name} takes --scale, --seeds, --out and --jobs"
+                    ));
+                }
                 let command = std::env::args().collect::<Vec<_>>().join(" ");
                 let exp = if name == "dqn-f-grid" {
                     &commands::repro::DQN_F_GRID
@@ -260,9 +353,15 @@ fn main() -> ExitCode {
                 commands::repro::run(exp, &scale, seeds, &out, jobs, command)
             }
             other => Err(anyhow::anyhow!(
-                "unknown experiment `{other}`; available: dqn-f-grid, dqn-f-text"
+                "unknown experiment `{other}`; available: dqn-f-grid, dqn-f-text, dowham"
             )),
         },
+        Command::Analyse {
+            what: AnalyseWhat::Exploration { runs, out },
+        } => commands::analyse::exploration(&runs, &out),
+        Command::Analyse {
+            what: AnalyseWhat::ForcedPath { runs, seed, out },
+        } => commands::analyse::forced_path(&runs, &out, seed),
         Command::Bench {
             what:
                 BenchWhat::Envs {
@@ -271,6 +370,16 @@ fn main() -> ExitCode {
                     json,
                 },
         } => commands::bench::envs(&envs, seconds, json),
+        Command::Bench {
+            what:
+                BenchWhat::Impala {
+                    frames,
+                    threads,
+                    width,
+                    actors,
+                    json,
+                },
+        } => commands::bench::impala(frames, threads, width, actors, json),
         Command::Bench {
             what: BenchWhat::Resets { envs, count, json },
         } => commands::bench::resets(&envs, count, json),
@@ -293,9 +402,12 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
+        Err(e) => fail(e),
     }
+}
+
+/// Prints an error and returns the usage-error exit code.
+fn fail(e: anyhow::Error) -> ExitCode {
+    eprintln!("error: {e:#}");
+    ExitCode::from(2)
 }

@@ -360,3 +360,139 @@ fn conformance_textworld_fails_on_logic_differences_and_reports_bad_files() {
     );
     assert_eq!(lines.last(), Some(&"1 passed, 4 failed"));
 }
+
+#[test]
+fn repro_dowham_runs_resumes_and_feeds_the_exploration_analyses() {
+    let out = tmp("repro-dowham");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = out.to_str().unwrap();
+    let small = [
+        "--set",
+        "unroll_length=20",
+        "--set",
+        "batch_size=8",
+        "--set",
+        "envs_per_actor=8",
+        "--set",
+        "network.width=32",
+        "--set",
+        "actors=0",
+    ];
+    let mut args = vec![
+        "repro",
+        "dowham",
+        "--env",
+        "MiniGrid-DoorKey-5x5-v0",
+        "--methods",
+        "dowham,count",
+        "--seeds",
+        "1",
+        "--frames",
+        "3200",
+        "--rewardless",
+        "--out",
+        o,
+    ];
+    args.extend(small);
+    // DoorKey-5x5 episodes last 250 steps: 400 steps per environment finish some.
+    let first = agir(&args);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["experiment"], "dowham");
+    assert_eq!(summary["frames_per_seed"], 3200);
+    for m in ["dowham", "count"] {
+        let metrics = &summary["methods"][m]["metrics"];
+        for k in [
+            "final_return",
+            "frames_to_threshold",
+            "reached_threshold",
+            "task_solved_share",
+            "policy_lag",
+        ] {
+            assert!(metrics[k]["mean"].is_number(), "{m} {k}: {metrics}");
+        }
+        // Rewardless: no return, so no threshold is reached.
+        assert_eq!(metrics["final_return"]["mean"], 0.0);
+        assert_eq!(metrics["reached_threshold"]["mean"], 0.0);
+    }
+    assert!(out.join("learning-curves.png").is_file());
+    // Run again: the finished runs are only re-read, the summary is the same.
+    let again = agir(&args);
+    assert!(again.status.success());
+    let summary2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["methods"], summary2["methods"]);
+    // Another config into the same directory is refused, not mixed in.
+    let mut other = args.clone();
+    other.extend(["--set", "entropy_cost=0.5"]);
+    let refused = agir(&other);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("holds a different run"), "{err}");
+
+    let analysis = tmp("repro-dowham-analysis");
+    let a = analysis.to_str().unwrap();
+    let ex = agir(&["analyse", "exploration", o, "--out", a]);
+    assert!(
+        ex.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ex.stderr)
+    );
+    for f in ["heatmaps.png", "actions.png"] {
+        assert!(analysis.join(f).is_file(), "{f}");
+    }
+    let lines: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(analysis.join("exploration.json")).unwrap())
+            .unwrap();
+    assert_eq!(lines.as_array().unwrap().len(), 2);
+    for l in lines.as_array().unwrap() {
+        assert!(l["episodes"].as_u64().unwrap() > 0, "{l}");
+        let uses: u64 = l["action_uses"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .sum();
+        assert!(uses >= 3200, "{l}");
+    }
+    let fp = agir(&["analyse", "forced-path", o, "--seed", "3", "--out", a]);
+    assert!(
+        fp.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fp.stderr)
+    );
+    let path: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(analysis.join("forced-path.json")).unwrap())
+            .unwrap();
+    let steps = path["actions"].as_array().unwrap().len();
+    assert!(steps > 3, "{path}");
+    for b in path["bonus"].as_array().unwrap() {
+        assert_eq!(b["scaled_bonus"].as_array().unwrap().len(), steps);
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&analysis);
+}
+
+#[test]
+fn repro_dowham_rejects_unknown_methods_and_environments() {
+    let o = agir(&["repro", "dowham", "--methods", "dowham,icm"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("unknown method `icm`"), "{err}");
+    let o = agir(&["repro", "dowham", "--env", "MiniGrid-Nope-v0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--env") && err.contains("unknown environment"),
+        "{err}"
+    );
+    let o = agir(&["analyse", "exploration", "/nonexistent-run"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = agir(&["repro", "dqn-f-grid", "--frames", "10"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -43,6 +43,8 @@ pub struct Unroll {
     pub next_state_key: Vec<u64>,
     /// Episodic count `N^tau(s_{t+1})`, this visit included.
     pub episodic_count: Vec<u32>,
+    /// The step reached the goal the environment had set ([`FullState::goal_reached`]).
+    pub goal_reached: Vec<bool>,
     /// `log mu(a_t | x_t)` under the behaviour policy.
     pub behaviour_log_prob: Vec<f32>,
     /// Which actions were available at each step (`[T, A]`, row-major) when the environment
@@ -59,6 +61,23 @@ pub struct Unroll {
 
 /// Visits of agent cells `(x, y)`, with counts.
 pub type Visits = Vec<((u32, u32), u64)>;
+
+/// What an actor saw since it was last asked ([`Actor::take_tally`]): the agent cells it
+/// visited and, per action, how often it was taken (`U(a)`) and how often it changed the state
+/// (`I(a)`), whatever the intrinsic reward (thesis Fig. 3.9 compares them across methods).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tally {
+    /// Agent cells `s_{t+1}` with their visits, sorted.
+    pub visits: Visits,
+    /// Uses of each action.
+    pub uses: Vec<u64>,
+    /// Effective uses of each action.
+    pub effective: Vec<u64>,
+    /// Seconds spent stepping environments, sampling actions and filling the unrolls.
+    pub env_seconds: f64,
+    /// Seconds spent in the policy's batched inference (and sampling).
+    pub inference_seconds: f64,
+}
 
 /// A finished episode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -90,6 +109,10 @@ pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
     rng: Xoshiro256PlusPlus,
     device: Device,
     visits: std::collections::HashMap<(u32, u32), u64>,
+    uses: Vec<u64>,
+    effective_uses: Vec<u64>,
+    env_seconds: f64,
+    inference_seconds: f64,
 }
 
 impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
@@ -120,6 +143,10 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
             rng: Xoshiro256PlusPlus::seed_from_u64(splitmix64(seed ^ 0xAC70_5EED) ^ stream),
             device: cpu(false),
             visits: std::collections::HashMap::new(),
+            uses: Vec::new(),
+            effective_uses: Vec::new(),
+            env_seconds: 0.0,
+            inference_seconds: 0.0,
         };
         for i in 0..n {
             a.start_episode(i);
@@ -137,12 +164,18 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         self.envs.is_empty()
     }
 
-    /// The agent cells `s_{t+1}` visited since the last call, with their counts (sorted), for
-    /// state-visitation heatmaps.
-    pub fn take_visits(&mut self) -> Visits {
-        let mut v: Visits = self.visits.drain().collect();
-        v.sort_unstable();
-        v
+    /// The agent cells `s_{t+1}` visited and the actions used since the last call, for
+    /// state-visitation heatmaps and per-action usage charts.
+    pub fn take_tally(&mut self) -> Tally {
+        let mut visits: Visits = self.visits.drain().collect();
+        visits.sort_unstable();
+        Tally {
+            visits,
+            uses: std::mem::take(&mut self.uses),
+            effective: std::mem::take(&mut self.effective_uses),
+            env_seconds: std::mem::take(&mut self.env_seconds),
+            inference_seconds: std::mem::take(&mut self.inference_seconds),
+        }
     }
 
     fn start_episode(&mut self, i: usize) {
@@ -186,10 +219,15 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
             .collect();
         let mut finished = Vec::new();
         let mut mask = vec![true; actions_n];
+        self.uses.resize(actions_n, 0);
+        self.effective_uses.resize(actions_n, 0);
         for _ in 0..t {
+            let clock = std::time::Instant::now();
             let (o, next) = net.step(&self.obs, n, self.state.take(), &self.reset, &self.device);
             self.state = next;
             let logits = to_vec(o.logits);
+            self.inference_seconds += clock.elapsed().as_secs_f64();
+            let clock = std::time::Instant::now();
             for i in 0..n {
                 let u = &mut out[i];
                 u.obs.extend_from_slice(&self.obs[i * len..][..len]);
@@ -226,8 +264,11 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
                 u.rewards.push(step.reward as f32);
                 u.done.push(step.done());
                 u.effective.push(step.feedback.effective);
+                self.uses[a as usize] += 1;
+                self.effective_uses[a as usize] += u64::from(step.feedback.effective);
                 u.next_state_key.push(key);
                 u.episodic_count.push(self.counts[i].visit(key));
+                u.goal_reached.push(self.envs[i].goal_reached());
                 if let Some(c) = self.envs[i].agent_cell() {
                     *self.visits.entry(c).or_insert(0) += 1;
                 }
@@ -241,6 +282,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
                     self.start_episode(i);
                 }
             }
+            self.env_seconds += clock.elapsed().as_secs_f64();
         }
         for (i, u) in out.iter_mut().enumerate() {
             u.obs.extend_from_slice(&self.obs[i * len..][..len]);
@@ -313,6 +355,10 @@ pub fn score_intrinsic(
         .flat_map(|u| u.episodic_count.clone())
         .collect();
     let done: Vec<bool> = unrolls.iter().flat_map(|u| u.done.clone()).collect();
+    let goal_reached: Vec<bool> = unrolls
+        .iter()
+        .flat_map(|u| u.goal_reached.clone())
+        .collect();
     let batch = TransitionBatch {
         view,
         obs: &obs,
@@ -322,6 +368,7 @@ pub fn score_intrinsic(
         next_state_key: &keys,
         episodic_count: &counts,
         done: &done,
+        goal_reached: &goal_reached,
     };
     let bonus = method.rewards(&batch).map_err(|e| e.to_string())?;
     let losses = method.update(&batch).map_err(|e| e.to_string())?;

@@ -81,6 +81,12 @@ impl Learner {
         })
     }
 
+    /// Replaces the intrinsic reward the config built (a method whose state is shared with
+    /// the environments, as AMIGo's teacher).
+    pub fn set_intrinsic(&mut self, method: Box<dyn IntrinsicReward>) {
+        self.intrinsic = Some(method);
+    }
+
     /// A copy of the policy without autodiff, for actors.
     pub fn policy(&self) -> PolicyNet {
         self.net.valid()

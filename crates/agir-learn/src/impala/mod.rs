@@ -10,9 +10,12 @@ mod network;
 mod train;
 
 pub use actor::{
-    mask_bias, sample, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll, Visits,
+    mask_bias, sample, score_intrinsic, stack_states, Actor, EpisodeStats, Tally, Unroll, Visits,
 };
 pub use config::{ImpalaConfig, RewardClip};
 pub use learner::{LearnStats, Learner};
 pub use network::{CoreState, NetworkConfig, PolicyNet, PolicyOutput};
-pub use train::{train, train_on, CurvePoint, RunOptions, TrainOutcome, COLUMNS};
+pub use train::{
+    train, train_on, train_with, CurvePoint, Exploration, Profile, RunOptions, TrainOutcome,
+    COLUMNS,
+};

@@ -23,13 +23,16 @@ use agir_core::Env;
 use agir_grid::envs::{make, GridEnv};
 use serde::{Deserialize, Serialize};
 
-use super::actor::{Actor, EpisodeStats, Unroll, Visits};
+use super::actor::{Actor, EpisodeStats, Tally, Unroll, Visits};
 use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
 use super::network::PolicyNet;
-use crate::intrinsic::FullState;
+use crate::intrinsic::{
+    Amigo, AmigoEnv, FullState, IntrinsicConfig, IntrinsicReward, SharedTeacher,
+};
 use crate::metrics::MetricsWriter;
 use crate::progress::{Progress, ProgressMode};
+use agir_core::seed::splitmix64;
 
 /// The metric columns of an IMPALA run, in file order.
 pub const COLUMNS: [&str; 17] = [
@@ -99,6 +102,93 @@ pub struct TrainOutcome {
     /// Visits of each agent cell `(x, y)` over the whole run (resumed runs included), sorted;
     /// also written to `run_dir/visits.json`.
     pub visits: Visits,
+    /// What the run explored (also `run_dir/exploration.json`, rewritten at every checkpoint).
+    pub exploration: Exploration,
+    /// Where this invocation's time went.
+    pub profile: Profile,
+}
+
+/// Where a run's time went, in seconds of this invocation. With actor threads the actors'
+/// time overlaps the learner's; in turn (`actors = 0`) the parts add up to the run's time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    /// Learner steps: intrinsic reward, forward, backward, optimiser (and publishing the new
+    /// policy to the actors).
+    pub learner_seconds: f64,
+    /// The learner waiting for unrolls (with threads), or the actor's turn (in turn).
+    pub wait_seconds: f64,
+    /// Actors stepping environments, sampling and filling unrolls.
+    pub actor_env_seconds: f64,
+    /// Actors' batched policy inference.
+    pub actor_inference_seconds: f64,
+}
+
+/// What a run explored, over its whole length (resumes included): the record behind
+/// `agir analyse exploration` (thesis Fig. 3.8, 3.9, 3.11 and Table 3.1).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Exploration {
+    /// The environment id.
+    pub env: String,
+    /// Trained without the extrinsic reward.
+    pub rewardless: bool,
+    /// The intrinsic reward (`none`, `dowham`, ...).
+    pub method: String,
+    /// The run seed.
+    pub seed: u64,
+    /// Frames consumed by the learner.
+    pub frames: u64,
+    /// The full grid's `(width, height)`, when the environment has one.
+    pub grid: Option<(u32, u32)>,
+    /// Finished episodes.
+    pub episodes: u64,
+    /// Episodes that ended by collecting the extrinsic reward.
+    pub success_episodes: u64,
+    /// Episodes in which the task's success condition held at some step: in a rewardless run,
+    /// the episodes that would have collected the extrinsic reward (Table 3.1).
+    pub task_solved_episodes: u64,
+    /// Uses `U(a)` of each action.
+    pub action_uses: Vec<u64>,
+    /// Effective uses `I(a)` of each action (the state changed).
+    pub action_effective_uses: Vec<u64>,
+    /// Visits of each agent cell `(x, y)`, sorted.
+    pub visits: Visits,
+}
+
+impl Exploration {
+    /// Reads `run_dir/exploration.json`.
+    pub fn read(run_dir: &Path) -> Result<Exploration, String> {
+        let path = run_dir.join("exploration.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            format!(
+                "cannot read {}: {e} (is {} an IMPALA run directory?)",
+                path.display(),
+                run_dir.display()
+            )
+        })?;
+        serde_json::from_str(&text).map_err(|e| format!("{} is corrupt: {e}", path.display()))
+    }
+
+    /// The share of finished episodes that solved the task.
+    pub fn task_solved_share(&self) -> f64 {
+        self.task_solved_episodes as f64 / self.episodes.max(1) as f64
+    }
+
+    fn add(&mut self, tally: Tally, visits: &mut std::collections::BTreeMap<(u32, u32), u64>) {
+        for (c, n) in tally.visits {
+            *visits.entry(c).or_insert(0) += n;
+        }
+        for (into, from) in [
+            (&mut self.action_uses, tally.uses),
+            (&mut self.action_effective_uses, tally.effective),
+        ] {
+            if into.len() < from.len() {
+                into.resize(from.len(), 0);
+            }
+            for (a, n) in from.into_iter().enumerate() {
+                into[a] += n;
+            }
+        }
+    }
 }
 
 impl TrainOutcome {
@@ -120,6 +210,19 @@ impl TrainOutcome {
 pub fn train(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, String> {
     cfg.validate()?;
     let make_env = |_: u64| make(&cfg.env).map_err(|e| e.to_string());
+    if let IntrinsicConfig::Amigo(a) = &cfg.intrinsic {
+        // The teacher is shared by every environment (goals) and the learner (checkpoints).
+        let teacher = SharedTeacher::new(a.clone(), splitmix64(cfg.seed ^ 0xA_1160))
+            .map_err(|e| e.to_string())?;
+        let method: Box<dyn IntrinsicReward> = Box::new(Amigo::new(teacher.clone()));
+        return if cfg.rewardless {
+            let wrap = |i| make_env(i).map(|e| AmigoEnv::new(e.rewardless(), teacher.clone()));
+            train_with(cfg, opts, wrap, Some(method))
+        } else {
+            let wrap = |i| make_env(i).map(|e| AmigoEnv::new(e, teacher.clone()));
+            train_with(cfg, opts, wrap, Some(method))
+        };
+    }
     if cfg.rewardless {
         train_on(cfg, opts, |i| make_env(i).map(GridEnv::rewardless))
     } else {
@@ -137,6 +240,21 @@ where
     E: Env<Obs = u8, Action = u32> + FullState + Send + 'static,
     F: Fn(u64) -> Result<E, String>,
 {
+    train_with(cfg, opts, make_env, None)
+}
+
+/// [`train_on`] with an intrinsic reward built by the caller instead of from the config (one
+/// that shares state with the environments).
+pub fn train_with<E, F>(
+    cfg: &ImpalaConfig,
+    opts: RunOptions<'_>,
+    make_env: F,
+    method: Option<Box<dyn IntrinsicReward>>,
+) -> Result<TrainOutcome, String>
+where
+    E: Env<Obs = u8, Action = u32> + FullState + Send + 'static,
+    F: Fn(u64) -> Result<E, String>,
+{
     cfg.validate()?;
     let probe = make_env(0)?;
     let view = match probe.observation_space().shape.as_slice() {
@@ -148,6 +266,9 @@ where
         s => return Err(format!("IMPALA needs a discrete action space, got {s}")),
     };
     let mut learner = Learner::new(cfg, view, actions)?;
+    if let Some(m) = method {
+        learner.set_intrinsic(m);
+    }
     let checkpoint = opts.run_dir.map(|d| d.join("checkpoint"));
     let mut state = LoopState::default();
     if let (Some(c), true) = (&checkpoint, opts.resume) {
@@ -213,7 +334,7 @@ where
                     };
                     let r = actor
                         .unroll(&net, version, t)
-                        .map(|(u, e)| (u, e, actor.take_visits()));
+                        .map(|(u, e)| (u, e, actor.take_tally()));
                     let failed = r.is_err();
                     if tx.send(r).is_err() || failed {
                         break;
@@ -236,6 +357,12 @@ where
     let mut lag_sum = 0.0f64;
     let mut visits: std::collections::BTreeMap<(u32, u32), u64> =
         state.visits.iter().copied().collect();
+    let mut explored = state.exploration.clone();
+    explored.env = cfg.env.clone();
+    explored.rewardless = cfg.rewardless;
+    explored.method = cfg.intrinsic.name().to_string();
+    explored.seed = cfg.seed;
+    explored.grid = probe.grid_size();
     let mut next_log = (learner.frames() / cfg.log_every + 1) * cfg.log_every;
     let mut next_checkpoint = match cfg.checkpoint_every {
         0 => u64::MAX,
@@ -243,19 +370,28 @@ where
     };
     let result = (|| -> Result<(), String> {
         while learner.frames() < cfg.total_frames {
+            let clock = Instant::now();
             let (batch, episodes, seen) = source.next_batch(cfg, &learner)?;
-            for (c, n) in seen {
-                *visits.entry(c).or_insert(0) += n;
+            out.profile.wait_seconds += clock.elapsed().as_secs_f64();
+            for t in seen {
+                out.profile.actor_env_seconds += t.env_seconds;
+                out.profile.actor_inference_seconds += t.inference_seconds;
+                explored.add(t, &mut visits);
             }
             for e in episodes {
+                explored.episodes += 1;
+                explored.success_episodes += u64::from(e.success);
+                explored.task_solved_episodes += u64::from(e.task_solved);
                 if recent.len() == WINDOW {
                     recent.pop_front();
                 }
                 recent.push_back(e);
                 out.episodes.push(e);
             }
+            let clock = Instant::now();
             let stats = learner.learn(&batch)?;
             source.publish(&learner);
+            out.profile.learner_seconds += clock.elapsed().as_secs_f64();
             lag_sum += f64::from(stats.policy_lag);
             out.last = stats;
             let frames = learner.frames();
@@ -313,8 +449,16 @@ where
                         resumes: state.resumes,
                         recent: recent.iter().copied().collect(),
                         visits: visits.iter().map(|(&c, &n)| (c, n)).collect(),
+                        exploration: Exploration {
+                            visits: Vec::new(),
+                            frames,
+                            ..explored.clone()
+                        },
                     };
                     write_checkpoint(&learner, &st, c)?;
+                    if let Some(d) = opts.run_dir {
+                        write_exploration(d, &explored, &st.visits, frames)?;
+                    }
                 }
             }
         }
@@ -328,10 +472,14 @@ where
     out.sps = (out.frames - start_frames) as f64 / start.elapsed().as_secs_f64().max(1e-9);
     out.mean_policy_lag = lag_sum / (out.steps.max(1) as f64);
     out.visits = visits.into_iter().collect();
+    explored.frames = out.frames;
+    explored.visits = out.visits.clone();
+    out.exploration = explored;
     if let Some(d) = opts.run_dir {
         let json = serde_json::to_string(&out.visits).map_err(|e| e.to_string())?;
         crate::summary::write_atomic(d.join("visits.json"), json.as_bytes())
             .map_err(|e| e.to_string())?;
+        write_exploration(d, &out.exploration, &out.visits, out.frames)?;
     }
     Ok(out)
 }
@@ -343,6 +491,26 @@ struct LoopState {
     recent: Vec<EpisodeStats>,
     #[serde(default)]
     visits: Visits,
+    /// The exploration record so far (its `visits` left empty: they are in `visits`).
+    #[serde(default)]
+    exploration: Exploration,
+}
+
+/// Writes `run_dir/exploration.json` atomically.
+fn write_exploration(
+    dir: &Path,
+    explored: &Exploration,
+    visits: &Visits,
+    frames: u64,
+) -> Result<(), String> {
+    let record = Exploration {
+        frames,
+        visits: visits.clone(),
+        ..explored.clone()
+    };
+    let json = serde_json::to_string(&record).map_err(|e| e.to_string())?;
+    crate::summary::write_atomic(dir.join("exploration.json"), json.as_bytes())
+        .map_err(|e| e.to_string())
 }
 
 /// What the learner shares with actor threads.
@@ -352,7 +520,10 @@ struct Published {
     stop: AtomicBool,
 }
 
-type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>, Visits), String>;
+type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>, Tally), String>;
+
+/// A learner batch with the episodes that ended while it was played and the actors' tallies.
+type Batch = (Vec<Unroll>, Vec<EpisodeStats>, Vec<Tally>);
 
 /// Where unrolls come from.
 enum Source<E: Env<Obs = u8, Action = u32> + FullState> {
@@ -368,11 +539,7 @@ enum Source<E: Env<Obs = u8, Action = u32> + FullState> {
 }
 
 impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
-    fn next_batch(
-        &mut self,
-        cfg: &ImpalaConfig,
-        learner: &Learner,
-    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>, Visits), String> {
+    fn next_batch(&mut self, cfg: &ImpalaConfig, learner: &Learner) -> Result<Batch, String> {
         let b = cfg.batch_size;
         let mut episodes = Vec::new();
         let mut visits = Vec::new();
@@ -384,7 +551,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
                         let (u, e) = actor.unroll(&net, learner.steps(), cfg.unroll_length)?;
                         pending.extend(u);
                         episodes.extend(e);
-                        visits.extend(actor.take_visits());
+                        visits.push(actor.take_tally());
                     }
                 }
                 Ok((pending.drain(..b).collect(), episodes, visits))
@@ -396,7 +563,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
                         .map_err(|_| "every actor thread stopped".to_string())??;
                     pending.extend(u);
                     episodes.extend(e);
-                    visits.extend(v);
+                    visits.push(v);
                 }
                 Ok((pending.drain(..b).collect(), episodes, visits))
             }

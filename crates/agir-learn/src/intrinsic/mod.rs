@@ -5,9 +5,9 @@
 //! - [`count`]: COUNT, `1 / sqrt(N(s'))` over training (Strehl & Littman 2008).
 //! - [`rnd`]: random network distillation (Burda et al. 2019).
 //! - [`ride`]: RIDE, impact in a learnt embedding (Raileanu & Rocktaschel 2020).
-//! - [`amigo`]: AMIGo's teacher (Campero et al. 2021): goal proposals, the threshold reward
-//!   schedule, the student's goal bonus (not yet a selectable bonus: the goal-conditioned
-//!   student is missing).
+//! - [`amigo`]: AMIGo (Campero et al. 2021): a teacher proposing goal cells with the threshold
+//!   reward schedule, the student paid for reaching them ([`AmigoEnv`] sets the goals and marks
+//!   them in the student's view).
 //!
 //! A learner hands a method a [`TransitionBatch`] (the steps of its unrolls) and gets one
 //! unscaled bonus per transition; the coefficient `beta` of [`IntrinsicConfig::coef`] is applied
@@ -20,6 +20,7 @@
 pub mod amigo;
 pub mod count;
 pub mod dowham;
+pub mod forced;
 mod nets;
 pub mod ride;
 pub mod rnd;
@@ -34,6 +35,7 @@ use agir_grid::world::{GridWorld, Success};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+pub use amigo::{Amigo, AmigoConfig, AmigoEnv, SharedTeacher};
 pub use count::{Count, CountConfig};
 pub use dowham::{Dowham, DowhamConfig, UsefulnessDecay};
 pub use nets::RunningStats;
@@ -91,6 +93,9 @@ pub struct TransitionBatch<'a> {
     pub episodic_count: &'a [u32],
     /// The episode ended with this step (terminated or truncated).
     pub done: &'a [bool],
+    /// The step reached the goal the environment had set the agent (AMIGo's teacher goals,
+    /// [`FullState::goal_reached`]); empty when no environment sets goals.
+    pub goal_reached: &'a [bool],
 }
 
 impl TransitionBatch<'_> {
@@ -140,7 +145,16 @@ impl TransitionBatch<'_> {
             n,
             "one per action",
         )?;
-        shape("done", self.done.len(), n, "one per action")
+        shape("done", self.done.len(), n, "one per action")?;
+        if self.goal_reached.is_empty() {
+            return Ok(());
+        }
+        shape(
+            "goal_reached",
+            self.goal_reached.len(),
+            n,
+            "one per action, or none",
+        )
     }
 }
 
@@ -192,6 +206,8 @@ pub enum IntrinsicConfig {
     Rnd(RndConfig),
     /// RIDE.
     Ride(RideConfig),
+    /// AMIGo (teacher goals; the environments are wrapped in [`amigo::AmigoEnv`]).
+    Amigo(AmigoConfig),
 }
 
 impl IntrinsicConfig {
@@ -203,6 +219,7 @@ impl IntrinsicConfig {
             IntrinsicConfig::Count(c) => c.coef,
             IntrinsicConfig::Rnd(c) => c.coef,
             IntrinsicConfig::Ride(c) => c.coef,
+            IntrinsicConfig::Amigo(c) => c.student_coef,
         }
     }
 
@@ -214,6 +231,7 @@ impl IntrinsicConfig {
             IntrinsicConfig::Count(_) => "count",
             IntrinsicConfig::Rnd(_) => "rnd",
             IntrinsicConfig::Ride(_) => "ride",
+            IntrinsicConfig::Amigo(_) => "amigo",
         }
     }
 
@@ -229,6 +247,7 @@ impl IntrinsicConfig {
             IntrinsicConfig::Dowham(d) => d.validate(),
             IntrinsicConfig::Rnd(r) => r.validate(),
             IntrinsicConfig::Ride(r) => r.validate(),
+            IntrinsicConfig::Amigo(a) => a.validate(),
             _ => Ok(()),
         }
     }
@@ -248,6 +267,9 @@ impl IntrinsicConfig {
             IntrinsicConfig::Count(_) => Some(Box::new(Count::new())),
             IntrinsicConfig::Rnd(c) => Some(Box::new(Rnd::new(c.clone(), view, seed)?)),
             IntrinsicConfig::Ride(c) => Some(Box::new(Ride::new(c.clone(), actions, view, seed)?)),
+            IntrinsicConfig::Amigo(c) => {
+                Some(Box::new(Amigo::new(SharedTeacher::new(c.clone(), seed)?)))
+            }
         })
     }
 }
@@ -292,6 +314,17 @@ pub trait FullState {
     /// Fig. 3.8, 3.11); `None` when the environment has no such notion.
     fn agent_cell(&self) -> Option<(u32, u32)> {
         None
+    }
+
+    /// The full grid's `(width, height)`, for heatmaps; `None` when there is no grid.
+    fn grid_size(&self) -> Option<(u32, u32)> {
+        None
+    }
+
+    /// Whether the last step reached a goal the environment had set the agent (AMIGo's
+    /// [`amigo::AmigoEnv`]); false for environments without such goals.
+    fn goal_reached(&self) -> bool {
+        false
     }
 }
 
@@ -338,6 +371,11 @@ impl FullState for GridEnv {
     fn agent_cell(&self) -> Option<(u32, u32)> {
         grid_agent_cell(self.world())
     }
+
+    fn grid_size(&self) -> Option<(u32, u32)> {
+        let g = &self.world().grid;
+        Some((g.width() as u32, g.height() as u32))
+    }
 }
 
 impl FullState for Rewardless {
@@ -351,6 +389,11 @@ impl FullState for Rewardless {
 
     fn agent_cell(&self) -> Option<(u32, u32)> {
         grid_agent_cell(self.world())
+    }
+
+    fn grid_size(&self) -> Option<(u32, u32)> {
+        let g = &self.world().grid;
+        Some((g.width() as u32, g.height() as u32))
     }
 }
 
@@ -395,6 +438,7 @@ pub(crate) mod tests {
                 next_state_key: &self.keys,
                 episodic_count: &self.episodic,
                 done: &self.done,
+                goal_reached: &[],
             }
         }
     }

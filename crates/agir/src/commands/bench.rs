@@ -233,3 +233,83 @@ pub fn dqn(frames: u64, threads: usize, json: bool) -> Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// `agir bench impala`: IMPALA training throughput on MultiRoom-N7-S4 without intrinsic reward
+/// (the workload of `scripts/bench_impala_torch.py`): frames per second end to end, the learner
+/// step alone, and where the time went. `actors = 0` runs actor and learner in turn on one
+/// thread as the PyTorch script does; the default (1) overlaps them on two threads.
+pub fn impala(
+    frames: u64,
+    threads: usize,
+    width: usize,
+    actors: usize,
+    json: bool,
+) -> Result<ExitCode> {
+    use agir_learn::impala::{train, ImpalaConfig, RunOptions};
+    use agir_learn::progress::ProgressMode;
+    ensure!(threads >= 1, "--threads must be at least 1");
+    ensure!(width >= 1, "--width must be at least 1");
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("cannot set up {threads} threads: {e}"))?;
+    let cfg = ImpalaConfig {
+        total_frames: frames,
+        actors,
+        network: agir_learn::impala::NetworkConfig {
+            width,
+            ..Default::default()
+        },
+        ..ImpalaConfig::default()
+    };
+    let batch = (cfg.unroll_length * cfg.batch_size) as u64;
+    ensure!(
+        frames >= 2 * batch,
+        "--frames must be at least two learner batches ({})",
+        2 * batch
+    );
+    let out = train(
+        &cfg,
+        RunOptions {
+            progress: ProgressMode::Hidden,
+            ..RunOptions::default()
+        },
+    )
+    .map_err(|e| anyhow::anyhow!(e))?;
+    let p = out.profile;
+    let steps = out.steps.max(1) as f64;
+    let unrolls = (out.frames / cfg.unroll_length as u64 / cfg.envs_per_actor as u64).max(1) as f64;
+    let line = serde_json::json!({
+        "impl": "agir", "env": cfg.env, "width": width, "threads": threads, "actors": actors,
+        "frames": out.frames, "sps": out.sps,
+        "learner_ms": p.learner_seconds * 1e3 / steps,
+        "actor_env_s": p.actor_env_seconds / unrolls,
+        "actor_inference_s": p.actor_inference_seconds / unrolls,
+        "learner_wait_s": p.wait_seconds / steps,
+        "mean_policy_lag": out.mean_policy_lag,
+    });
+    if json {
+        println!("{line}");
+    } else {
+        println!(
+            "IMPALA on {} (width {width}, {threads} thread(s), {actors} actor thread(s)), {} frames",
+            cfg.env, out.frames
+        );
+        println!("frames/s                 {:.0}", out.sps);
+        println!(
+            "learner step             {:.1} ms",
+            p.learner_seconds * 1e3 / steps
+        );
+        println!(
+            "actor env per unroll     {:.3} s",
+            p.actor_env_seconds / unrolls
+        );
+        println!(
+            "actor inference / unroll {:.3} s",
+            p.actor_inference_seconds / unrolls
+        );
+        println!("learner waiting / step   {:.3} s", p.wait_seconds / steps);
+        println!("mean policy lag          {:.2}", out.mean_policy_lag);
+    }
+    Ok(ExitCode::SUCCESS)
+}

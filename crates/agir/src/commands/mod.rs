@@ -1,5 +1,6 @@
 //! One module per command.
 
+pub mod analyse;
 pub mod bench;
 pub mod bench_text;
 pub mod conformance;
@@ -9,6 +10,7 @@ pub mod play;
 pub mod play_text;
 pub mod render;
 pub mod repro;
+pub mod repro_dowham;
 pub mod text_game;
 pub mod train;
 

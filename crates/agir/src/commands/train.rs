@@ -35,6 +35,12 @@ pub const PRESETS: [(&str, &str); 4] = [
 /// Applies `key=value` overrides (dotted keys for tables, values in TOML syntax, bare words as
 /// strings) to a TOML document and parses the config.
 pub fn resolve(text: &str, sets: &[String]) -> Result<DqnConfig> {
+    let text = apply_sets(text, sets)?;
+    DqnConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("invalid config: {e}"))
+}
+
+/// Applies `key=value` overrides to a TOML document and returns the document.
+pub fn apply_sets(text: &str, sets: &[String]) -> Result<String> {
     let mut doc: toml::Table = toml::from_str(text).context("the config is not valid TOML")?;
     for s in sets {
         let Some((key, value)) = s.split_once('=') else {
@@ -55,8 +61,7 @@ pub fn resolve(text: &str, sets: &[String]) -> Result<DqnConfig> {
         }
         table.insert(parts[parts.len() - 1].to_string(), value);
     }
-    let text = toml::to_string(&doc)?;
-    DqnConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("invalid config: {e}"))
+    Ok(toml::to_string(&doc)?)
 }
 
 /// Reads a preset file, or a shipped preset by name (`dqn-grid`, `dqn-f-grid`).
