@@ -1,17 +1,18 @@
 //! The forced-path scenario of thesis Fig. 3.10: a scripted trajectory through a level, and the
 //! bonus a (trained) intrinsic reward pays at each of its steps.
 //!
-//! The script ([`scripted_path`]) walks to the nearest object that can be picked up, picks it
-//! up, drops it, picks it up again, then walks to the nearest door, opens it (toggling; a
-//! locked door opens when the agent carries its key) and walks through, with plain walking
-//! between the interactions: the steps where DoWhaM should pay (rare actions that change the
-//! state) are the interactions, while novelty-based bonuses also pay for walking.
+//! The script ([`scripted_path`]) makes up to four interactions, walking between them: when
+//! the agent's hands are free and an object it can pick up is reachable, it walks to it, picks
+//! it up, drops it and picks it up again; otherwise it walks to the nearest closed door, opens
+//! it (toggling; a locked door opens when the agent carries its key) and steps through. The
+//! steps where DoWhaM should pay (rare actions that change the state) are the interactions,
+//! while novelty-based bonuses also pay for walking.
 
 use std::collections::{HashMap, VecDeque};
 
 use agir_core::Env;
 use agir_grid::grid::{Pos, DIR_TO_VEC};
-use agir_grid::object::Kind;
+use agir_grid::object::{DoorState, Kind};
 use agir_grid::world::GridWorld;
 
 use super::{EpisodicCounts, FullState, IntrinsicError, IntrinsicReward, TransitionBatch};
@@ -23,6 +24,9 @@ const FORWARD: u32 = 2;
 const PICKUP: u32 = 3;
 const DROP: u32 = 4;
 const TOGGLE: u32 = 5;
+
+/// Interactions (pick-ups or doors) of a script at most.
+const ROUNDS: usize = 4;
 
 /// The shortest turn-and-walk actions from the agent's pose to a pose facing a cell that
 /// satisfies `target` (never stepping on lava), or `None` when there is none.
@@ -110,16 +114,34 @@ where
         true
     };
     let pickable = |w: &GridWorld, p: Pos| w.grid.get(p).is_some_and(|o| o.can_pickup());
-    if let Some(path) = path_to_face(world(env), |p| pickable(world(env), p)) {
-        if !play(env, &path, &mut out) || !play(env, &[PICKUP, DROP, PICKUP], &mut out) {
+    // A door the agent can open: closed, or locked with its key in hand.
+    let closed_door = |w: &GridWorld, p: Pos| {
+        w.grid.get(p).is_some_and(|o| {
+            o.kind == Kind::Door
+                && match o.state {
+                    DoorState::Open => false,
+                    DoorState::Closed => true,
+                    DoorState::Locked => w
+                        .carrying
+                        .is_some_and(|c| c.kind == Kind::Key && c.color == o.color),
+                }
+        })
+    };
+    for _ in 0..ROUNDS {
+        if world(env).carrying.is_none() {
+            if let Some(path) = path_to_face(world(env), |p| pickable(world(env), p)) {
+                if !play(env, &path, &mut out) || !play(env, &[PICKUP, DROP, PICKUP], &mut out) {
+                    return out;
+                }
+                continue;
+            }
+        }
+        let Some(path) = path_to_face(world(env), |p| closed_door(world(env), p)) else {
+            break;
+        };
+        if !play(env, &path, &mut out) || !play(env, &[TOGGLE, FORWARD, FORWARD], &mut out) {
             return out;
         }
-    }
-    let door = |w: &GridWorld, p: Pos| w.grid.get(p).is_some_and(|o| o.kind == Kind::Door);
-    if let Some(path) = path_to_face(world(env), |p| door(world(env), p)) {
-        let _ = play(env, &path, &mut out)
-            && play(env, &[TOGGLE, FORWARD, FORWARD], &mut out)
-            && play(env, &[RIGHT, FORWARD, LEFT, FORWARD], &mut out);
     }
     out
 }
