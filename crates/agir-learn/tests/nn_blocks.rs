@@ -141,11 +141,15 @@ fn step(xs: &Tensor<3>, t: usize) -> Tensor<2> {
     xs.clone().narrow(1, t, 1).squeeze_dim::<2>(1)
 }
 
-/// Every float parameter of a module has a gradient with a non-zero entry.
+/// Every float parameter of a module has a gradient with a non-zero entry, except, with
+/// `shift_invariant`, a scalar bias feeding a softmax: shifting every score by one constant
+/// leaves the softmax unchanged, so that bias's gradient is zero up to rounding (exactly zero
+/// or a few ulps, depending on the initialisation), and it is checked to be that.
 struct AllGrads<'a> {
     grads: &'a GradientsParams,
     seen: usize,
     missing: Vec<String>,
+    shift_invariant: bool,
 }
 
 impl ModuleVisitor for AllGrads<'_> {
@@ -154,21 +158,37 @@ impl ModuleVisitor for AllGrads<'_> {
         match self.grads.get::<D>(param.id) {
             Some(g) => {
                 let max = to_vec(g.abs().max()).first().copied().unwrap_or(0.0);
-                if max <= 0.0 || !max.is_finite() {
+                if self.shift_invariant && param.shape().num_elements() == 1 {
+                    if max >= 1e-5 || !max.is_finite() {
+                        self.missing
+                            .push(format!("softmax-shift bias has gradient {max}, not ~0"));
+                    }
+                } else if max <= 0.0 || !max.is_finite() {
                     self.missing
                         .push(format!("{:?}: zero or non-finite grad", param.shape()));
                 }
             }
+            None if self.shift_invariant && param.shape().num_elements() == 1 => {}
             None => self.missing.push(format!("{:?}: no grad", param.shape())),
         }
     }
 }
 
 fn assert_all_grads<M: Module>(module: &M, grads: &GradientsParams, expected: usize) {
+    check_grads(module, grads, expected, false);
+}
+
+fn check_grads<M: Module>(
+    module: &M,
+    grads: &GradientsParams,
+    expected: usize,
+    shift_invariant: bool,
+) {
     let mut v = AllGrads {
         grads,
         seen: 0,
         missing: Vec::new(),
+        shift_invariant,
     };
     module.visit(&mut v);
     assert_eq!(v.seen, expected, "number of parameter tensors");
@@ -552,10 +572,12 @@ fn gradients_reach_every_parameter() {
     let cond = t2(rng.vec(4), [2, 2], &dev);
     let (pooled, _) = pool.forward(items, None, cond);
     let loss = (pooled * t2(rng.vec(6), [2, 3], &dev)).sum();
-    assert_all_grads(
+    // The score MLP's output bias shifts every item's score alike: no gradient by construction.
+    check_grads(
         &pool,
         &GradientsParams::from_grads(loss.backward(), &pool),
         4,
+        true,
     );
 }
 
