@@ -26,6 +26,20 @@ pub fn load_module<M: Module>(module: &mut M, path: &Path) -> Result<(), String>
         .map_err(|e| format!("cannot load {}: {e}", path.display()))
 }
 
+/// Writes `value` as JSON to `path` atomically ([`crate::summary::write_atomic`]).
+pub fn write_json<S: serde::Serialize + ?Sized>(path: &Path, value: &S) -> Result<(), String> {
+    let json = serde_json::to_string(value).map_err(|e| e.to_string())?;
+    crate::summary::write_atomic(path, json.as_bytes())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Reads JSON written by [`write_json`], saying which file is missing or corrupt.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", path.display()))
+}
+
 /// Writes a checkpoint directory atomically: `fill` writes the files into a fresh sibling
 /// directory, `loop_state` goes beside them as `loop.json`, then the new directory is swapped into
 /// place, so that a crash leaves either the old checkpoint or the new one, never a mix.
@@ -38,9 +52,7 @@ pub fn write_dir_atomic<S: serde::Serialize>(
     let old = dir.with_extension("old");
     let _ = std::fs::remove_dir_all(&tmp);
     fill(&tmp)?;
-    let json = serde_json::to_string(loop_state).map_err(|e| e.to_string())?;
-    crate::summary::write_atomic(tmp.join("loop.json"), json.as_bytes())
-        .map_err(|e| e.to_string())?;
+    write_json(&tmp.join("loop.json"), loop_state)?;
     let _ = std::fs::remove_dir_all(&old);
     if dir.exists() {
         std::fs::rename(dir, &old).map_err(|e| format!("cannot move {}: {e}", dir.display()))?;

@@ -27,6 +27,7 @@ use super::actor::{Actor, EpisodeStats, Tally, Unroll, Visits};
 use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
 use super::network::PolicyNet;
+use crate::checkpoint::write_json;
 use crate::intrinsic::{
     Amigo, AmigoEnv, FullState, IntrinsicConfig, IntrinsicReward, SharedTeacher,
 };
@@ -274,8 +275,7 @@ where
     if let (Some(c), true) = (&checkpoint, opts.resume) {
         if c.join("loop.json").exists() {
             learner.load(c)?;
-            let text = std::fs::read_to_string(c.join("loop.json")).map_err(|e| e.to_string())?;
-            state = serde_json::from_str(&text).map_err(|e| format!("corrupt checkpoint: {e}"))?;
+            state = crate::checkpoint::read_json(&c.join("loop.json"))?;
             state.resumes += 1;
         }
     }
@@ -355,9 +355,14 @@ where
     let mut out = TrainOutcome::default();
     let mut recent: VecDeque<EpisodeStats> = state.recent.iter().copied().collect();
     let mut lag_sum = 0.0f64;
+    // Visits accumulate in a map; the record carries them only when it is written.
+    let mut explored = std::mem::take(&mut state.exploration);
+    let saved_visits = match std::mem::take(&mut explored.visits) {
+        v if v.is_empty() => std::mem::take(&mut state.visits),
+        v => v,
+    };
     let mut visits: std::collections::BTreeMap<(u32, u32), u64> =
-        state.visits.iter().copied().collect();
-    let mut explored = state.exploration.clone();
+        saved_visits.into_iter().collect();
     explored.env = cfg.env.clone();
     explored.rewardless = cfg.rewardless;
     explored.method = cfg.intrinsic.name().to_string();
@@ -448,16 +453,16 @@ where
                     let st = LoopState {
                         resumes: state.resumes,
                         recent: recent.iter().copied().collect(),
-                        visits: visits.iter().map(|(&c, &n)| (c, n)).collect(),
+                        visits: Vec::new(),
                         exploration: Exploration {
-                            visits: Vec::new(),
                             frames,
+                            visits: visits.iter().map(|(&c, &n)| (c, n)).collect(),
                             ..explored.clone()
                         },
                     };
                     write_checkpoint(&learner, &st, c)?;
                     if let Some(d) = opts.run_dir {
-                        write_exploration(d, &explored, &st.visits, frames)?;
+                        write_json(&d.join("exploration.json"), &st.exploration)?;
                     }
                 }
             }
@@ -476,10 +481,8 @@ where
     explored.visits = out.visits.clone();
     out.exploration = explored;
     if let Some(d) = opts.run_dir {
-        let json = serde_json::to_string(&out.visits).map_err(|e| e.to_string())?;
-        crate::summary::write_atomic(d.join("visits.json"), json.as_bytes())
-            .map_err(|e| e.to_string())?;
-        write_exploration(d, &out.exploration, &out.visits, out.frames)?;
+        write_json(&d.join("visits.json"), &out.visits)?;
+        write_json(&d.join("exploration.json"), &out.exploration)?;
     }
     Ok(out)
 }
@@ -489,28 +492,12 @@ where
 struct LoopState {
     resumes: u32,
     recent: Vec<EpisodeStats>,
-    #[serde(default)]
+    /// Cell visits, as checkpoints written before `exploration` held them (read only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     visits: Visits,
-    /// The exploration record so far (its `visits` left empty: they are in `visits`).
+    /// The exploration record so far.
     #[serde(default)]
     exploration: Exploration,
-}
-
-/// Writes `run_dir/exploration.json` atomically.
-fn write_exploration(
-    dir: &Path,
-    explored: &Exploration,
-    visits: &Visits,
-    frames: u64,
-) -> Result<(), String> {
-    let record = Exploration {
-        frames,
-        visits: visits.clone(),
-        ..explored.clone()
-    };
-    let json = serde_json::to_string(&record).map_err(|e| e.to_string())?;
-    crate::summary::write_atomic(dir.join("exploration.json"), json.as_bytes())
-        .map_err(|e| e.to_string())
 }
 
 /// What the learner shares with actor threads.

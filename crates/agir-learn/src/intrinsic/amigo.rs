@@ -350,19 +350,13 @@ impl Teacher {
             baseline: self.baseline,
             schedule: self.schedule,
         };
-        let json = serde_json::to_string(&st).map_err(|e| e.to_string())?;
-        crate::summary::write_atomic(dir.join("amigo_teacher.json"), json.as_bytes())
-            .map_err(|e| e.to_string())
+        crate::checkpoint::write_json(&dir.join("amigo_teacher.json"), &st)
     }
 
     /// Restores what [`Teacher::save`] wrote.
     pub fn load(&mut self, dir: &Path) -> Result<(), String> {
         nets::load_trained(&mut self.net, &mut self.optim, dir, "amigo_teacher")?;
-        let p = dir.join("amigo_teacher.json");
-        let text =
-            std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-        let st: TeacherState =
-            serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", p.display()))?;
+        let st: TeacherState = crate::checkpoint::read_json(&dir.join("amigo_teacher.json"))?;
         self.baseline = st.baseline;
         self.schedule = st.schedule;
         Ok(())

@@ -71,17 +71,11 @@ impl IntrinsicReward for Count {
         // Sorted pairs: the same counts always write the same file.
         let mut pairs: Vec<(u64, u64)> = self.counts.iter().map(|(&k, &v)| (k, v)).collect();
         pairs.sort_unstable();
-        let json = serde_json::to_string(&pairs).map_err(|e| e.to_string())?;
-        crate::summary::write_atomic(dir.join("count.json"), json.as_bytes())
-            .map_err(|e| e.to_string())
+        crate::checkpoint::write_json(&dir.join("count.json"), &pairs)
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), String> {
-        let p = dir.join("count.json");
-        let text =
-            std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-        let pairs: Vec<(u64, u64)> =
-            serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", p.display()))?;
+        let pairs: Vec<(u64, u64)> = crate::checkpoint::read_json(&dir.join("count.json"))?;
         self.counts = pairs.into_iter().collect();
         Ok(())
     }

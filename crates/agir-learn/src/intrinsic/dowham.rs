@@ -230,16 +230,11 @@ impl IntrinsicReward for Dowham {
             "used": self.counts.used,
             "effective": self.counts.effective,
             "recent": self.recent,
-        })
-        .to_string();
-        crate::summary::write_atomic(dir.join("dowham.json"), json.as_bytes())
-            .map_err(|e| e.to_string())
+        });
+        crate::checkpoint::write_json(&dir.join("dowham.json"), &json)
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), String> {
-        let p = dir.join("dowham.json");
-        let text =
-            std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
         #[derive(Deserialize)]
         struct Saved {
             used: Vec<u64>,
@@ -247,8 +242,8 @@ impl IntrinsicReward for Dowham {
             #[serde(default)]
             recent: std::collections::VecDeque<(u32, bool)>,
         }
-        let saved: Saved =
-            serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", p.display()))?;
+        let p = dir.join("dowham.json");
+        let saved: Saved = crate::checkpoint::read_json(&p)?;
         let counts = ActionCounts {
             used: saved.used,
             effective: saved.effective,

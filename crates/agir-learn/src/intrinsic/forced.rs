@@ -83,27 +83,23 @@ pub struct ForcedStep {
     pub effective: bool,
 }
 
-/// Plays the script ([module docs](self)) in `env` from its current state and returns the
-/// steps taken with the transitions they made. Parts of the script the level does not allow
-/// (no object, no door) are skipped.
-pub fn scripted_path<E, W>(env: &mut E, world: W, obs: &mut [u8]) -> Vec<(Vec<u8>, ForcedStep)>
+/// Plays the script ([module docs](self)) in `env` from its current state (`obs` receives the
+/// observations) and returns the steps taken. Parts of the script the level does not allow (no
+/// object, no door) are skipped.
+pub fn scripted_path<E, W>(env: &mut E, world: W, obs: &mut [u8]) -> Vec<ForcedStep>
 where
     E: Env<Obs = u8, Action = u32>,
     W: Fn(&E) -> &GridWorld,
 {
     let mut out = Vec::new();
-    let mut play = |env: &mut E, actions: &[u32], out: &mut Vec<(Vec<u8>, ForcedStep)>| {
+    let mut play = |env: &mut E, actions: &[u32], out: &mut Vec<ForcedStep>| {
         for &a in actions {
-            let before = obs.to_vec();
             match env.step(&a, obs) {
                 Ok(st) => {
-                    out.push((
-                        before,
-                        ForcedStep {
-                            action: a,
-                            effective: st.feedback.effective,
-                        },
-                    ));
+                    out.push(ForcedStep {
+                        action: a,
+                        effective: st.feedback.effective,
+                    });
                     if st.done() {
                         return false;
                     }
@@ -194,13 +190,19 @@ mod tests {
     use super::*;
     use crate::intrinsic::{Dowham, DowhamConfig};
 
-    #[test]
-    fn the_script_picks_drops_and_opens_a_door() {
+    /// The script on DoorKey-5x5 level 3: the environment after it, its steps and actions.
+    fn doorkey_script() -> (agir_grid::envs::GridEnv, Vec<ForcedStep>, Vec<u32>) {
         let mut env = agir_grid::envs::make("MiniGrid-DoorKey-5x5-v0").unwrap();
         let mut obs = vec![0; 147];
         env.reset(3, &mut obs);
         let steps = scripted_path(&mut env, |e| e.world(), &mut obs);
-        let actions: Vec<u32> = steps.iter().map(|s| s.1.action).collect();
+        let actions = steps.iter().map(|s| s.action).collect();
+        (env, steps, actions)
+    }
+
+    #[test]
+    fn the_script_picks_drops_and_opens_a_door() {
+        let (env, steps, actions) = doorkey_script();
         let at = |a: u32| actions.iter().position(|&x| x == a).unwrap();
         assert!(
             at(PICKUP) < at(DROP) && at(DROP) < at(TOGGLE),
@@ -208,18 +210,14 @@ mod tests {
         );
         // Picking the key up, dropping it, and opening the locked door with it all worked.
         for a in [PICKUP, DROP, TOGGLE] {
-            assert!(steps[at(a)].1.effective, "action {a} in {actions:?}");
+            assert!(steps[at(a)].effective, "action {a} in {actions:?}");
         }
         assert!(env.world().carrying.is_some(), "the key is carried again");
     }
 
     #[test]
     fn dowham_pays_the_rarely_effective_interactions_not_the_turns_it_knows() {
-        let mut env = agir_grid::envs::make("MiniGrid-DoorKey-5x5-v0").unwrap();
-        let mut obs = vec![0; 147];
-        env.reset(3, &mut obs);
-        let steps = scripted_path(&mut env, |e| e.world(), &mut obs);
-        let actions: Vec<u32> = steps.iter().map(|s| s.1.action).collect();
+        let (_, steps, actions) = doorkey_script();
         // A DoWhaM that has seen turns always work and toggles rarely work.
         let mut d = Dowham::new(DowhamConfig::default(), 7).unwrap();
         let seen: Vec<u32> = [LEFT, RIGHT, TOGGLE].repeat(20);
@@ -231,7 +229,7 @@ mod tests {
         let bonus = bonus_along(&mut d, &mut fresh, 7, &actions, 3).unwrap();
         assert_eq!(bonus.len(), actions.len());
         for (b, s) in bonus.iter().zip(&steps) {
-            if !s.1.effective {
+            if !s.effective {
                 assert_eq!(*b, 0.0, "ineffective steps pay nothing");
             }
         }

@@ -172,9 +172,7 @@ impl IntrinsicReward for Rnd {
             .clone()
             .save_file(dir.join("rnd_target.bpk"))
             .map_err(|e| format!("cannot save the RND target: {e:?}"))?;
-        let json = serde_json::to_string(&self.stats).map_err(|e| e.to_string())?;
-        crate::summary::write_atomic(dir.join("rnd_stats.json"), json.as_bytes())
-            .map_err(|e| e.to_string())
+        crate::checkpoint::write_json(&dir.join("rnd_stats.json"), &self.stats)
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), String> {
@@ -184,11 +182,7 @@ impl IntrinsicReward for Rnd {
             .clone()
             .try_load_file(dir.join("rnd_target.bpk"))
             .map_err(|e| format!("cannot load the RND target: {e:?}"))?;
-        let p = dir.join("rnd_stats.json");
-        let text =
-            std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-        self.stats =
-            serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", p.display()))?;
+        self.stats = crate::checkpoint::read_json(&dir.join("rnd_stats.json"))?;
         Ok(())
     }
 }

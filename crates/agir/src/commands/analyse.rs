@@ -40,11 +40,7 @@ struct RunLine {
 
 /// A run's label: its method and seed.
 fn label(e: &Exploration) -> String {
-    let method = super::repro_dowham::IMPALA_PRESETS
-        .iter()
-        .find(|p| p.0 == e.method)
-        .map_or(e.method.as_str(), |p| p.1);
-    format!("{method} seed {}", e.seed)
+    format!("{} seed {}", super::repro_dowham::label(&e.method), e.seed)
 }
 
 /// Expands run arguments: a run directory (holding `exploration.json`) stands for itself; any
@@ -216,6 +212,7 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> 
     let mut curves = Vec::new();
     let mut env_id: Option<String> = None;
     let mut script: Vec<(u32, bool)> = Vec::new();
+    let (mut view, mut actions_n) = (0, 0);
     for dir in expand(runs)? {
         let text = std::fs::read_to_string(dir.join("config.toml"))
             .with_context(|| format!("cannot read {}/config.toml", dir.display()))?;
@@ -239,11 +236,16 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> 
         };
         if script.is_empty() {
             let mut env = fresh()?;
-            let mut obs = vec![0u8; 147];
+            view = env.world().view_size;
+            actions_n = match agir_core::Env::action_space(&env) {
+                agir_core::ActionSpace::Discrete { n } => n as usize,
+                s => bail!("{} has a {s} action space, not a discrete one", cfg.env),
+            };
+            let mut obs = vec![0u8; agir_core::Env::observation_space(&env).len()];
             agir_core::Env::reset(&mut env, seed, &mut obs);
             script = scripted_path(&mut env, |e| e.world(), &mut obs)
                 .into_iter()
-                .map(|(_, s)| (s.action, s.effective))
+                .map(|s| (s.action, s.effective))
                 .collect();
             if script.is_empty() {
                 bail!("level {seed} of {} has nothing to pick up or open", cfg.env);
@@ -251,22 +253,18 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> 
         }
         let mut method = cfg
             .intrinsic
-            .build(7, 7, 0)
+            .build(actions_n, view, 0)
             .map_err(|e| anyhow::anyhow!(e))?
             .context("no intrinsic reward")?;
         method
             .load(&dir.join("checkpoint"))
             .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
         let actions: Vec<u32> = script.iter().map(|s| s.0).collect();
-        let bonus = bonus_along(method.as_mut(), &mut fresh()?, 7, &actions, seed)
+        let bonus = bonus_along(method.as_mut(), &mut fresh()?, view, &actions, seed)
             .map_err(|e| anyhow::anyhow!(e))?;
         let beta = f64::from(cfg.intrinsic.coef());
-        let label = super::repro_dowham::IMPALA_PRESETS
-            .iter()
-            .find(|p| p.0 == name)
-            .map_or(name, |p| p.1);
         curves.push((
-            format!("{label} seed {}", cfg.seed),
+            format!("{} seed {}", super::repro_dowham::label(name), cfg.seed),
             bonus
                 .iter()
                 .map(|&b| beta * f64::from(b))

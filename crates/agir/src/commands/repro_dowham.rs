@@ -55,6 +55,14 @@ pub const IMPALA_PRESETS: [(&str, &str, &str); 6] = [
     ),
 ];
 
+/// The figure label of a method key (`dowham` -> `DoWhaM`); unknown keys stand for themselves.
+pub fn label(method: &str) -> &str {
+    IMPALA_PRESETS
+        .iter()
+        .find(|p| p.0 == method)
+        .map_or(method, |p| p.1)
+}
+
 /// A return reaches the threshold when it is at least this share of the best final return.
 const THRESHOLD: f64 = 0.9;
 
@@ -325,15 +333,13 @@ fn summarise(req: &Request<'_>, results: &[RunResult], frames: u64) -> Result<Su
         let runs: Vec<&RunResult> = results.iter().filter(|r| r.method == m).collect();
         let per = |f: &dyn Fn(&RunResult) -> f64| runs.iter().map(|r| f(r)).collect::<Vec<_>>();
         summary.insert_per_seed(method, "final_return", &per(&final_of))?;
-        // With no return anywhere (rewardless runs) nothing reaches a threshold.
-        let reach = |r: &RunResult| frames_to_reach(&r.frames, &r.returns, THRESHOLD * best);
-        let reach = |r: &RunResult| {
-            if best > 0.0 {
-                reach(r)
-            } else {
-                (r.frames.last().copied().unwrap_or(0.0), false)
-            }
+        // With no return anywhere (rewardless runs) the threshold is out of reach.
+        let target = if best > 0.0 {
+            THRESHOLD * best
+        } else {
+            f64::INFINITY
         };
+        let reach = |r: &RunResult| frames_to_reach(&r.frames, &r.returns, target);
         summary.insert_per_seed(method, "frames_to_threshold", &per(&|r| reach(r).0))?;
         summary.insert_per_seed(
             method,
@@ -369,16 +375,12 @@ fn figure(req: &Request<'_>, results: &[RunResult]) -> Result<()> {
             .iter()
             .enumerate()
             .map(|(m, method)| {
-                let label = IMPALA_PRESETS
-                    .iter()
-                    .find(|p| p.0 == method)
-                    .map_or(method.as_str(), |p| p.1);
                 let runs: Vec<(Vec<f64>, Vec<f64>)> = results
                     .iter()
                     .filter(|r| r.method == m)
                     .map(|r| (r.frames.clone(), pick(r).to_vec()))
                     .collect();
-                Series::from_seeds(label.to_string(), &runs, &grid, Colour::palette(m))
+                Series::from_seeds(label(method).to_string(), &runs, &grid, Colour::palette(m))
             })
             .collect()
     };
