@@ -18,6 +18,9 @@
 //!   threads.
 //! - [`wrappers`]: time limit, frame stacking and action duplication (k copies of each action, one
 //!   valid in each context; the others are rejected with feedback).
+//! - [`inspect`]: optional views beyond the observation: the full state ([`FullState`]: a key
+//!   for counts, task solved, agent cell) and the goal protocol of goal-setting environments
+//!   ([`GoalTeacher`]).
 //! - [`seed`]: deterministic derivation of per-environment, per-episode seeds.
 //!
 //! This crate depends on nothing that learns.
@@ -25,6 +28,7 @@
 
 pub mod env;
 pub mod feedback;
+pub mod inspect;
 pub mod seed;
 pub mod space;
 pub mod vector;
@@ -32,5 +36,6 @@ pub mod wrappers;
 
 pub use env::{Env, EnvExt, Step};
 pub use feedback::Feedback;
+pub use inspect::{FullState, GoalOutcome, GoalTeacher, LevelView};
 pub use space::{Action, ActionSpace, DType, ObservationSpace, SpaceError};
 pub use vector::VecEnv;

@@ -13,7 +13,10 @@
 //! - [`generate`]: MiniGrid's random placement helpers;
 //! - [`envs`]: the levels (Empty, DoorKey, LavaGap, MultiRoom, KeyCorridor, ObstructedMaze, and
 //!   the thesis' own ForbiddenRooms, Playground, BallPit and ColorMaze), their registry, and
-//!   [`GridEnv`], the [`agir_core::Env`] that plays them (with a rewardless option);
+//!   [`GridEnv`], the [`agir_core::Env`] that plays them (with a rewardless option), and
+//!   [`envs::AmigoEnv`], the goal-setting wrapper of AMIGo's student;
+//! - [`inspect`]: the full state the intrinsic rewards count ([`agir_core::FullState`]);
+//! - [`script`]: the scripted trajectory of the forced-path analysis (thesis Fig. 3.10);
 //! - [`state`]: MiniGrid-encoded states, to load any level (hand-designed or recorded) and to
 //!   export generated ones;
 //! - [`conformance`]: replay of traces recorded from the real MiniGrid;
@@ -49,9 +52,11 @@ pub mod conformance;
 pub mod envs;
 pub mod generate;
 pub mod grid;
+pub mod inspect;
 pub mod object;
 pub mod observe;
 pub mod render;
+pub mod script;
 pub mod state;
 pub mod world;
 

@@ -21,8 +21,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// List every environment id with its description and spaces.
+    /// List every environment id (MiniGrid levels, ForbiddenRooms, text games) with its
+    /// spaces, parameters and description.
     Envs,
+    /// List the shipped presets (`agir train NAME`), one line each: name, algorithm, what it is.
+    Presets,
     /// Replay conformance traces recorded from the reference implementations.
     Conformance {
         #[command(subcommand)]
@@ -72,9 +75,11 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
-    /// Train one DQN / DQN-F run from a preset into a run directory.
+    /// Train one run of any algorithm (DQN / DQN-F, IMPALA, PPO) from a preset into a run
+    /// directory; the preset's `algorithm` key says which.
     Train {
-        /// A TOML preset (e.g. experiments/dqn-f-grid.toml) or a shipped preset's name.
+        /// A TOML preset (e.g. experiments/dqn-f-grid.toml) or a shipped preset's name
+        /// (`agir presets` lists them).
         preset: PathBuf,
         /// Run seed (overrides the preset's).
         #[arg(long)]
@@ -90,7 +95,8 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
-    /// Evaluate a run's checkpoint greedily: success rate and forbidden actions per episode.
+    /// Evaluate a run's checkpoint: DQN greedily (success rate, forbidden actions per
+    /// episode), IMPALA by sampling its policy (return, success rate).
     Eval {
         /// The run directory.
         run: PathBuf,
@@ -277,6 +283,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Envs => commands::envs::run(),
+        Command::Presets => commands::train::presets_cmd(),
         Command::Conformance {
             suite: Suite::Minigrid { files },
         } => commands::conformance::minigrid(&files),

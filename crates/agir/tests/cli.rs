@@ -142,7 +142,10 @@ fn layout_prints_replayable_initial_states() {
 #[test]
 fn envs_lists_every_id_and_unknown_ids_get_suggestions() {
     let out = stdout(&agir(&["envs"]));
-    assert_eq!(out.lines().count(), agir_grid::envs::ENVS.len());
+    // Every MiniGrid level, then ForbiddenRooms and the text games: all a preset can name.
+    assert_eq!(out.lines().count(), agir_grid::envs::ENVS.len() + 2);
+    assert!(out.contains("ForbiddenRooms-v0") && out.contains("Discrete(15)"));
+    assert!(out.contains("TextWorld-v0") && out.contains("params game, world_size"));
     assert!(
         out.contains("MiniGrid-MultiRoom-N12-S10-v0")
             && out.contains("Discrete(7)")
@@ -495,4 +498,98 @@ fn repro_dowham_rejects_unknown_methods_and_environments() {
     assert_eq!(o.status.code(), Some(2));
     let o = agir(&["repro", "dqn-f-grid", "--frames", "10"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn presets_lists_every_shipped_preset_with_its_algorithm() {
+    let out = stdout(&agir(&["presets"]));
+    assert_eq!(
+        out.lines().count(),
+        agir_lab::presets::PRESETS.len(),
+        "{out}"
+    );
+    for (name, algo) in [
+        ("dqn-f-grid", "dqn"),
+        ("impala-dowham", "impala"),
+        ("ppo-dowham", "ppo"),
+    ] {
+        let line = out.lines().find(|l| l.starts_with(name)).unwrap();
+        assert!(line.contains(algo), "{line}");
+    }
+}
+
+#[test]
+fn impala_and_ppo_presets_train_and_impala_runs_evaluate() {
+    let dir = tmp("train-impala");
+    let o = agir(&[
+        "train",
+        "impala-dowham",
+        "--set",
+        "env=\"MiniGrid-Empty-5x5-v0\"",
+        "--set",
+        "total_frames=640",
+        "--set",
+        "unroll_length=20",
+        "--set",
+        "batch_size=4",
+        "--set",
+        "envs_per_actor=4",
+        "--set",
+        "actors=0",
+        "--set",
+        "network.width=32",
+        "--set",
+        "log_every=320",
+        "--set",
+        "checkpoint_every=320",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = stdout(&o);
+    assert!(
+        out.contains("algorithm impala") && out.contains("frames 640"),
+        "{out}"
+    );
+    let result = std::fs::read_to_string(dir.join("result.json")).unwrap();
+    assert!(result.contains("\"algorithm\": \"impala\""), "{result}");
+    let o = agir(&["eval", dir.to_str().unwrap(), "--episodes", "3"]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.contains("episodes 3") && out.contains("success_rate"),
+        "{out}"
+    );
+    let o = agir(&["eval", dir.to_str().unwrap(), "--episodes", "0"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--episodes must be at least 1"));
+
+    let dir = tmp("train-ppo");
+    let o = agir(&[
+        "train",
+        "ppo-dowham",
+        "--set",
+        "env=\"MiniGrid-Empty-5x5-v0\"",
+        "--set",
+        "total_frames=256",
+        "--set",
+        "num_envs=4",
+        "--set",
+        "num_steps=32",
+        "--set",
+        "num_minibatches=2",
+        "--set",
+        "network.width=32",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout(&o).contains("algorithm ppo"));
+    let o = agir(&["eval", dir.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("PPO runs keep none yet"));
+    let o = agir(&["train", "impala-none", "--set", "env=\"MiniGrid-Nope\""]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("unknown environment") && err.contains("closest"),
+        "{err}"
+    );
 }

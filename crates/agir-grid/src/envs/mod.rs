@@ -1,6 +1,7 @@
 //! The environments: MiniGrid's layout generators, each a [`Level`], and [`GridEnv`], the
 //! [`agir_core::Env`] that plays them.
 
+pub mod amigo;
 pub mod ballpit;
 pub mod color_maze;
 mod doorkey;
@@ -15,6 +16,7 @@ pub mod registry;
 pub mod rewardless;
 mod roomgrid;
 
+pub use amigo::AmigoEnv;
 pub use ballpit::{BallPit, Distractors};
 pub use color_maze::ColorMaze;
 pub use doorkey::DoorKey;

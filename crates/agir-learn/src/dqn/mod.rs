@@ -12,6 +12,6 @@ pub use config::{DqnConfig, EnvConfig, FrontierConfig, FrontierVariant, TextGame
 pub use network::{token_batch, ObsLayout, QNetwork, TextNetConfig};
 pub use token_bytes::TokenBytes;
 pub use train::{
-    make_env, train, train_agent_on, train_layout_on, train_on, train_with, CurvePoint, QSnapshot,
-    RunOptions, TrainOutcome, COLUMNS,
+    train_agent_on, train_layout_on, train_on, CurvePoint, QSnapshot, RunOptions, TrainOutcome,
+    COLUMNS,
 };

@@ -7,7 +7,6 @@ use std::time::Instant;
 
 use agir_core::seed::episode_seed;
 use agir_core::Env;
-use agir_grid::envs::ForbiddenRooms;
 use serde::{Deserialize, Serialize};
 
 use super::agent::{play_episode, DqnAgent, EpisodeStats, LearnStats};
@@ -100,19 +99,6 @@ fn mean(it: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// The grid environment a config names (text games are built by the caller, who owns the
-/// game files).
-pub fn make_env(cfg: &DqnConfig) -> Result<ForbiddenRooms, String> {
-    let e = &cfg.env;
-    if e.name != "forbidden-rooms" {
-        return Err(format!(
-            "env.name = \"{}\" is not a grid environment; build it and call train_layout_on",
-            e.name
-        ));
-    }
-    ForbiddenRooms::new(e.size, e.zones, e.frames, e.max_steps).map_err(|err| err.to_string())
-}
-
 /// How a run is driven, besides its config.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RunOptions<'a> {
@@ -135,29 +121,6 @@ struct LoopState {
     curve: Vec<CurvePoint>,
     snapshots: Vec<QSnapshot>,
     last_losses: LearnStats,
-}
-
-/// Trains on the config's environment; metrics go to `run_dir/metrics.csv` when given.
-pub fn train(
-    cfg: &DqnConfig,
-    run_dir: Option<&Path>,
-    progress: ProgressMode,
-) -> Result<TrainOutcome, String> {
-    train_with(
-        cfg,
-        RunOptions {
-            run_dir,
-            progress,
-            ..RunOptions::default()
-        },
-    )
-}
-
-/// Trains on the config's environment with explicit [`RunOptions`].
-pub fn train_with(cfg: &DqnConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, String> {
-    let mut env = make_env(cfg)?;
-    let mut probe_env = make_env(cfg)?;
-    train_agent_on(cfg, &mut env, &mut probe_env, opts).map(|(o, _)| o)
 }
 
 /// Trains on any environment with discrete actions and stacked grid observations

@@ -125,7 +125,6 @@ impl ImpalaConfig {
     /// Checks the values, saying which is wrong and what it should be.
     pub fn validate(&self) -> Result<(), String> {
         let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
-        agir_grid::envs::lookup(&self.env).map_err(|e| e.to_string())?;
         check(self.total_frames > 0, "total_frames must be > 0")?;
         check(
             self.unroll_length > 0,
@@ -187,8 +186,6 @@ mod tests {
         .unwrap();
         assert_eq!(cfg.intrinsic.coef(), 0.1);
         assert!(ImpalaConfig::from_toml("unrol_length = 3").is_err());
-        let e = ImpalaConfig::from_toml("env = \"MiniGrid-Nope\"").unwrap_err();
-        assert!(e.contains("unknown environment"), "{e}");
         let e = ImpalaConfig::from_toml("batch_size = 0").unwrap_err();
         assert!(e.contains("batch_size"), "{e}");
     }

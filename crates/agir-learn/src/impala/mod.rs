@@ -16,6 +16,5 @@ pub use config::{ImpalaConfig, RewardClip};
 pub use learner::{LearnStats, Learner};
 pub use network::{CoreState, NetworkConfig, PolicyNet, PolicyOutput};
 pub use train::{
-    train, train_on, train_with, CurvePoint, Exploration, Profile, RunOptions, TrainOutcome,
-    COLUMNS,
+    train_on, train_with, CurvePoint, Exploration, Profile, RunOptions, TrainOutcome, COLUMNS,
 };

@@ -19,8 +19,7 @@ use std::sync::mpsc::{sync_channel, Receiver};
 use std::sync::{Arc, RwLock};
 use std::time::Instant;
 
-use agir_core::Env;
-use agir_grid::envs::{make, GridEnv};
+use agir_core::{Env, FullState};
 use serde::{Deserialize, Serialize};
 
 use super::actor::{Actor, EpisodeStats, Tally, Unroll, Visits};
@@ -28,12 +27,9 @@ use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
 use super::network::PolicyNet;
 use crate::checkpoint::write_json;
-use crate::intrinsic::{
-    Amigo, AmigoEnv, FullState, IntrinsicConfig, IntrinsicReward, SharedTeacher,
-};
+use crate::intrinsic::IntrinsicReward;
 use crate::metrics::MetricsWriter;
 use crate::progress::{Progress, ProgressMode};
-use agir_core::seed::splitmix64;
 
 /// The metric columns of an IMPALA run, in file order.
 pub const COLUMNS: [&str; 17] = [
@@ -204,30 +200,6 @@ impl TrainOutcome {
             .map(|e| e.episode_return)
             .sum::<f64>()
             / k as f64
-    }
-}
-
-/// Trains on the config's environment (its rewardless version if `rewardless`).
-pub fn train(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, String> {
-    cfg.validate()?;
-    let make_env = |_: u64| make(&cfg.env).map_err(|e| e.to_string());
-    if let IntrinsicConfig::Amigo(a) = &cfg.intrinsic {
-        // The teacher is shared by every environment (goals) and the learner (checkpoints).
-        let teacher = SharedTeacher::new(a.clone(), splitmix64(cfg.seed ^ 0xA_1160))
-            .map_err(|e| e.to_string())?;
-        let method: Box<dyn IntrinsicReward> = Box::new(Amigo::new(teacher.clone()));
-        return if cfg.rewardless {
-            let wrap = |i| make_env(i).map(|e| AmigoEnv::new(e.rewardless(), teacher.clone()));
-            train_with(cfg, opts, wrap, Some(method))
-        } else {
-            let wrap = |i| make_env(i).map(|e| AmigoEnv::new(e, teacher.clone()));
-            train_with(cfg, opts, wrap, Some(method))
-        };
-    }
-    if cfg.rewardless {
-        train_on(cfg, opts, |i| make_env(i).map(GridEnv::rewardless))
-    } else {
-        train_on(cfg, opts, make_env)
     }
 }
 

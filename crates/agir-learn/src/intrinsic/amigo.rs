@@ -3,21 +3,14 @@
 //! student to reach, rewarded when the student reaches it, but not too fast.
 //!
 //! What is here: the rewards of both sides and the teacher's threshold schedule as pure
-//! functions ([`student_reward`], [`teacher_reward`], [`ThresholdSchedule`]), the goal test
-//! ([`goal_reached`]), the [`Teacher`] network with its REINFORCE update, and the student's
-//! side inside an IMPALA run: [`AmigoEnv`] wraps each environment, asks the [`SharedTeacher`]
-//! for a goal at every reset and whenever the student reaches the current one (the episode goes
-//! on), reports each goal's outcome back to it (the teacher learns every `teacher_batch`
-//! outcomes), says when a step reached the goal ([`FullState::goal_reached`]), and marks the
-//! goal in the student's view; [`Amigo`] is the [`IntrinsicReward`] that pays the student
-//! `beta` on those steps and saves the teacher in the run's checkpoints.
-//!
-//! How the student sees its goal (a decision: AMIGo's students get a fully observed grid with
-//! the goal as an input; agir's IMPALA network reads the egocentric 7 x 7 view): the state
-//! channel of the goal's cell in the view is set to [`GOAL_IN_VIEW`]; when the goal is out of
-//! sight, the view cell nearest to it in the agent's frame (its projection clamped onto the
-//! view) gets [`GOAL_COMPASS`], a compass the recurrent student can follow. Object and colour
-//! channels are untouched, so the goal's content stays visible.
+//! functions ([`student_reward`], [`teacher_reward`], [`ThresholdSchedule`]), the [`Teacher`]
+//! network with its REINFORCE update, and the learner's side of an IMPALA run: the
+//! [`SharedTeacher`] is the [`GoalTeacher`] every goal-setting environment asks for goals (the
+//! grid's `agir_grid::envs::AmigoEnv`: a goal at every reset and whenever the student reaches
+//! the current one, each outcome reported back; the teacher learns every `teacher_batch`
+//! outcomes), and [`Amigo`] is the [`IntrinsicReward`] that pays the student `beta` on the
+//! steps that reached the goal ([`agir_core::FullState::goal_reached`]) and saves the teacher
+//! in the run's checkpoints.
 //!
 //! Settings from the AMIGo code (prior-art table B1): student bonus `beta = 1` on reaching the
 //! goal; teacher reward `generator_reward_negative + 1[reached and steps >= t*]` (negative term
@@ -28,24 +21,19 @@
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use agir_core::seed::splitmix64;
-use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
-use agir_grid::envs::{GridEnv, Rewardless};
-use agir_grid::grid::Pos;
-use agir_grid::world::GridWorld;
+use agir_core::inspect::TeacherError;
+use agir_core::{GoalOutcome, GoalTeacher, LevelView};
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::PaddingConfig2d;
 use burn::optim::ModuleOptimizer;
 use burn::tensor::activation::{elu, log_softmax, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
-use rand::Rng;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand::RngCore;
 use serde::{Deserialize, Serialize};
 
 use super::nets;
-use super::{FullState, IntrinsicError, IntrinsicReward, TransitionBatch};
+use super::{IntrinsicError, IntrinsicReward, TransitionBatch};
 use crate::impala::sample;
 use crate::nn::{cpu, seeded, to_vec, GRID_SCALE};
 
@@ -132,15 +120,6 @@ pub fn teacher_reward(reached: bool, steps: u32, t_star: u32, negative: f32) -> 
     (negative + bonus).clamp(-1.0, 1.0)
 }
 
-/// The goal test: the agent stands on `goal`, or (with `modify`) the goal cell's content
-/// changed between `before` and `after`.
-pub fn goal_reached(before: &GridWorld, after: &GridWorld, goal: Pos, modify: bool) -> bool {
-    if after.agent_pos == goal {
-        return true;
-    }
-    modify && before.grid.get(goal).map(|o| o.encode()) != after.grid.get(goal).map(|o| o.encode())
-}
-
 /// AMIGo's difficulty threshold `t*`: the teacher is only paid for goals that take the student
 /// at least `t*` steps, and `t*` rises as the teacher keeps earning.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -177,19 +156,17 @@ impl ThresholdSchedule {
 
 /// The teacher's view of a level: `[4, W, H]` floats, MiniGrid's grid encoding scaled by
 /// [`GRID_SCALE`] in channels 0-2 and the agent's cell in channel 3, indexed `[c][x][y]`.
-pub fn teacher_input(world: &GridWorld) -> Vec<f32> {
-    let (w, h) = (world.grid.width(), world.grid.height());
-    let mut enc = vec![0u8; w * h * 3];
-    world.grid.encode_into(&mut enc);
+pub fn teacher_input(level: &LevelView) -> Vec<f32> {
+    let (w, h) = (level.width, level.height);
     let mut out = vec![0.0f32; 4 * w * h];
     for i in 0..w * h {
         for c in 0..3 {
-            out[c * w * h + i] = f32::from(enc[i * 3 + c]) * GRID_SCALE;
+            out[c * w * h + i] = f32::from(level.cells[i * 3 + c]) * GRID_SCALE;
         }
     }
-    let p = world.agent_pos;
-    if p.x >= 0 && p.y >= 0 && (p.x as usize) < w && (p.y as usize) < h {
-        out[3 * w * h + p.x as usize * h + p.y as usize] = 1.0;
+    let (x, y) = level.agent;
+    if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+        out[3 * w * h + x as usize * h + y as usize] = 1.0;
     }
     out
 }
@@ -255,43 +232,39 @@ impl Teacher {
         self.schedule
     }
 
-    /// The teacher's distribution over the cells of `world` (row `x * H + y`).
-    pub fn goal_probabilities(&self, world: &GridWorld) -> Vec<f32> {
-        let (w, h) = (world.grid.width(), world.grid.height());
+    /// The teacher's distribution over the cells of `level` (row `x * H + y`).
+    pub fn goal_probabilities(&self, level: &LevelView) -> Vec<f32> {
+        let (w, h) = (level.width, level.height);
         let x = Tensor::<4>::from_data(
-            TensorData::new(teacher_input(world), [1, 4, w, h]),
+            TensorData::new(teacher_input(level), [1, 4, w, h]),
             &self.infer,
         );
         to_vec(softmax(self.net.valid().forward(x), 1))
     }
 
-    /// Samples a goal cell for `world`.
-    pub fn propose(&self, world: &GridWorld, rng: &mut impl Rng) -> Pos {
-        let h = world.grid.height();
+    /// Samples a goal cell `(x, y)` for `level`.
+    pub fn propose(&self, level: &LevelView, mut rng: &mut dyn RngCore) -> (i32, i32) {
+        let h = level.height;
         let logits: Vec<f32> = self
-            .goal_probabilities(world)
+            .goal_probabilities(level)
             .iter()
             .map(|p| p.max(1e-30).ln())
             .collect();
-        let (cell, _) = sample(&logits, rng);
-        Pos::new((cell as usize / h) as i32, (cell as usize % h) as i32)
+        let (cell, _) = sample(&logits, &mut rng);
+        ((cell as usize / h) as i32, (cell as usize % h) as i32)
     }
 
-    /// One REINFORCE step on proposals `(world the goal was proposed in, goal, reached,
-    /// steps)`, all of one grid size: the teacher's rewards, `-(r - b) log p(g) - c H`, the
+    /// One REINFORCE step on goal outcomes, all of one grid size: the teacher's rewards, `-(r - b) log p(g) - c H`, the
     /// baseline `b` a running mean of the rewards, and the threshold schedule advanced by the
     /// batch's mean reward. Returns the mean teacher reward.
-    pub fn update(
-        &mut self,
-        proposals: &[(GridWorld, Pos, bool, u32)],
-    ) -> Result<f32, IntrinsicError> {
-        let Some((first, ..)) = proposals.first() else {
+    pub fn update(&mut self, proposals: &[GoalOutcome]) -> Result<f32, IntrinsicError> {
+        let Some(first) = proposals.first() else {
             return Ok(0.0);
         };
-        let (w, h) = (first.grid.width(), first.grid.height());
+        let (w, h) = (first.level.width, first.level.height);
         if proposals
             .iter()
-            .any(|(g, ..)| g.grid.width() != w || g.grid.height() != h)
+            .any(|o| o.level.width != w || o.level.height != h)
         {
             return Err(IntrinsicError::Config(
                 "a teacher batch must hold levels of one grid size".into(),
@@ -301,21 +274,26 @@ impl Teacher {
         let t_star = self.schedule.t_star;
         let rewards: Vec<f32> = proposals
             .iter()
-            .map(|&(_, _, reached, steps)| {
-                teacher_reward(reached, steps, t_star, self.cfg.generator_reward_negative)
+            .map(|o| {
+                teacher_reward(
+                    o.reached,
+                    o.steps,
+                    t_star,
+                    self.cfg.generator_reward_negative,
+                )
             })
             .collect();
         let mean = rewards.iter().sum::<f32>() / n as f32;
         let input: Vec<f32> = proposals
             .iter()
-            .flat_map(|(g, ..)| teacher_input(g))
+            .flat_map(|o| teacher_input(&o.level))
             .collect();
         let x = Tensor::<4>::from_data(TensorData::new(input, [n, 4, w, h]), &self.train);
         let goals = Tensor::<2, Int>::from_data(
             TensorData::new(
                 proposals
                     .iter()
-                    .map(|(_, g, ..)| i64::from(g.x) * h as i64 + i64::from(g.y))
+                    .map(|o| i64::from(o.goal.0) * h as i64 + i64::from(o.goal.1))
                     .collect(),
                 [n, 1],
             ),
@@ -363,21 +341,17 @@ impl Teacher {
     }
 }
 
-/// A goal's outcome, as the teacher learns from it: the level when the goal was proposed, the
-/// goal, whether it was reached and in how many steps.
-pub type Outcome = (GridWorld, Pos, bool, u32);
-
 /// What the environments and the learner share: the teacher and the outcomes waiting for its
 /// next update.
 struct Shared {
     teacher: Teacher,
-    pending: Vec<Outcome>,
+    pending: Vec<GoalOutcome>,
     updates: u64,
     last_reward: f32,
 }
 
-/// The teacher, shared by the [`AmigoEnv`]s that ask it for goals (on actor threads) and the
-/// [`Amigo`] reward that saves it with the learner's checkpoints.
+/// The teacher, shared by the environments that ask it for goals (on actor threads, through
+/// [`GoalTeacher`]) and the [`Amigo`] reward that saves it with the learner's checkpoints.
 #[derive(Clone)]
 pub struct SharedTeacher(Arc<Mutex<Shared>>);
 
@@ -396,21 +370,22 @@ impl SharedTeacher {
         self.0.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// Samples a goal for `world`.
-    pub fn propose(&self, world: &GridWorld, rng: &mut impl Rng) -> Pos {
-        self.lock().teacher.propose(world, rng)
+    /// Samples a goal for `level`.
+    pub fn propose(&self, level: &LevelView, rng: &mut dyn RngCore) -> (i32, i32) {
+        self.lock().teacher.propose(level, rng)
     }
 
     /// Reports a goal's outcome; every `teacher_batch` outcomes the teacher takes a step.
-    pub fn record(&self, outcome: Outcome) -> Result<(), IntrinsicError> {
+    pub fn record(&self, outcome: GoalOutcome) -> Result<(), IntrinsicError> {
         let mut s = self.lock();
         s.pending.push(outcome);
         // One grid size per update: levels of another size wait for the next batch.
         if s.pending.len() >= s.teacher.cfg.teacher_batch {
-            let (w, h) = (s.pending[0].0.grid.width(), s.pending[0].0.grid.height());
-            let (batch, rest): (Vec<Outcome>, Vec<Outcome>) = std::mem::take(&mut s.pending)
-                .into_iter()
-                .partition(|o| o.0.grid.width() == w && o.0.grid.height() == h);
+            let (w, h) = (s.pending[0].level.width, s.pending[0].level.height);
+            let (batch, rest): (Vec<GoalOutcome>, Vec<GoalOutcome>) =
+                std::mem::take(&mut s.pending)
+                    .into_iter()
+                    .partition(|o| o.level.width == w && o.level.height == h);
             s.pending = rest;
             s.last_reward = s.teacher.update(&batch)?;
             s.updates += 1;
@@ -430,8 +405,22 @@ impl SharedTeacher {
     }
 
     /// Whether goals count as reached when their cell changes (`modify`).
-    fn modify(&self) -> bool {
+    pub fn modify(&self) -> bool {
         self.lock().teacher.cfg.modify
+    }
+}
+
+impl GoalTeacher for SharedTeacher {
+    fn propose(&self, level: &LevelView, rng: &mut dyn RngCore) -> (i32, i32) {
+        SharedTeacher::propose(self, level, rng)
+    }
+
+    fn record(&self, outcome: GoalOutcome) -> Result<(), TeacherError> {
+        SharedTeacher::record(self, outcome).map_err(Into::into)
+    }
+
+    fn counts_modification(&self) -> bool {
+        self.modify()
     }
 }
 
@@ -479,182 +468,14 @@ impl IntrinsicReward for Amigo {
     }
 }
 
-/// The state-channel value of the goal's cell in the student's view.
-pub const GOAL_IN_VIEW: u8 = 8;
-/// The state-channel value of the view cell pointing towards an out-of-sight goal.
-pub const GOAL_COMPASS: u8 = 9;
-
-/// Marks `goal` in the `V x V x 3` egocentric view `obs` of `world` (see the module docs).
-pub fn mark_goal(world: &GridWorld, goal: Pos, obs: &mut [u8]) {
-    let v = world.view_size as i32;
-    let dir = [(1, 0), (0, 1), (-1, 0), (0, -1)][world.agent_dir as usize & 3];
-    let right = (-dir.1, dir.0);
-    let (gx, gy) = (goal.x - world.agent_pos.x, goal.y - world.agent_pos.y);
-    let ahead = gx * dir.0 + gy * dir.1;
-    let side = gx * right.0 + gy * right.1;
-    let (i, j) = (v / 2 + side, v - 1 - ahead);
-    let inside = (0..v).contains(&i) && (0..v).contains(&j);
-    let (i, j) = (i.clamp(0, v - 1), j.clamp(0, v - 1));
-    let k = (i * v + j) as usize * 3 + 2;
-    if let Some(cell) = obs.get_mut(k) {
-        *cell = if inside { GOAL_IN_VIEW } else { GOAL_COMPASS };
-    }
-}
-
-/// An environment whose grid world the teacher can look at.
-pub trait GridAccess {
-    /// The current level.
-    fn world(&self) -> &GridWorld;
-}
-
-impl GridAccess for GridEnv {
-    fn world(&self) -> &GridWorld {
-        GridEnv::world(self)
-    }
-}
-
-impl GridAccess for Rewardless {
-    fn world(&self) -> &GridWorld {
-        Rewardless::world(self)
-    }
-}
-
-/// A grid environment with AMIGo's teacher goals (see the module docs). Rewards, episode ends
-/// and feedback are the wrapped environment's; observations carry the goal mark.
-pub struct AmigoEnv<E> {
-    env: E,
-    teacher: SharedTeacher,
-    modify: bool,
-    rng: Xoshiro256PlusPlus,
-    goal: Pos,
-    /// The level when the current goal was proposed.
-    proposed_in: Option<GridWorld>,
-    /// Steps since the current goal was proposed.
-    steps: u32,
-    /// The last step reached the goal.
-    reached: bool,
-}
-
-impl<E: Env<Obs = u8, Action = u32> + GridAccess> AmigoEnv<E> {
-    /// `env` asking `teacher` for its goals.
-    pub fn new(env: E, teacher: SharedTeacher) -> AmigoEnv<E> {
-        AmigoEnv {
-            modify: teacher.modify(),
-            env,
-            teacher,
-            rng: Xoshiro256PlusPlus::seed_from_u64(0),
-            goal: Pos::new(0, 0),
-            proposed_in: None,
-            steps: 0,
-            reached: false,
-        }
-    }
-
-    /// The current goal.
-    pub fn goal(&self) -> Pos {
-        self.goal
-    }
-
-    /// The wrapped environment.
-    pub fn inner(&self) -> &E {
-        &self.env
-    }
-
-    fn propose(&mut self) {
-        let world = self.env.world().clone();
-        self.goal = self.teacher.propose(&world, &mut self.rng);
-        self.proposed_in = Some(world);
-        self.steps = 0;
-    }
-
-    fn report(&mut self, reached: bool) -> Result<(), SpaceError> {
-        if let Some(world) = self.proposed_in.take() {
-            self.teacher
-                .record((world, self.goal, reached, self.steps))
-                .map_err(|e| SpaceError::Invalid(format!("AMIGo teacher update failed: {e}")))?;
-        }
-        Ok(())
-    }
-}
-
-impl<E: Env<Obs = u8, Action = u32> + GridAccess> Env for AmigoEnv<E> {
-    type Obs = u8;
-    type Action = u32;
-
-    fn action_space(&self) -> ActionSpace {
-        self.env.action_space()
-    }
-
-    fn observation_space(&self) -> ObservationSpace {
-        self.env.observation_space()
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [u8]) {
-        // The previous goal was not reached within its episode. A failed teacher update here
-        // resurfaces as the next step's error.
-        let failed = self.report(false).is_err();
-        self.env.reset(seed, obs);
-        self.rng = Xoshiro256PlusPlus::seed_from_u64(splitmix64(seed ^ 0xA_1160));
-        self.reached = false;
-        self.propose();
-        if failed {
-            self.proposed_in = None;
-        }
-        mark_goal(self.env.world(), self.goal, obs);
-    }
-
-    fn check_action(&self, action: &u32) -> Result<(), SpaceError> {
-        self.env.check_action(action)
-    }
-
-    fn step(&mut self, action: &u32, obs: &mut [u8]) -> Result<Step, SpaceError> {
-        let before = self
-            .modify
-            .then(|| self.env.world().grid.get(self.goal).map(|o| o.encode()));
-        let step = self.env.step(action, obs)?;
-        self.steps += 1;
-        let world = self.env.world();
-        self.reached = world.agent_pos == self.goal
-            || before.is_some_and(|b| b != world.grid.get(self.goal).map(|o| o.encode()));
-        if self.reached {
-            self.report(true)?;
-            self.propose();
-        }
-        mark_goal(self.env.world(), self.goal, obs);
-        Ok(step)
-    }
-
-    fn action_mask(&self, mask: &mut [bool]) -> bool {
-        self.env.action_mask(mask)
-    }
-}
-
-impl<E: FullState> FullState for AmigoEnv<E> {
-    fn state_key(&self) -> u64 {
-        self.env.state_key()
-    }
-
-    fn task_solved(&self) -> bool {
-        self.env.task_solved()
-    }
-
-    fn agent_cell(&self) -> Option<(u32, u32)> {
-        self.env.agent_cell()
-    }
-
-    fn grid_size(&self) -> Option<(u32, u32)> {
-        self.env.grid_size()
-    }
-
-    fn goal_reached(&self) -> bool {
-        self.reached
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
+    use agir_core::{Env, FullState};
+    use agir_grid::envs::amigo::{GOAL_COMPASS, GOAL_IN_VIEW};
+    use agir_grid::envs::AmigoEnv;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
 
     #[test]
     fn rewards_of_both_sides_by_hand() {
@@ -693,55 +514,6 @@ mod tests {
     }
 
     #[test]
-    fn goal_test_on_position_and_on_modification() {
-        let mut env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0").unwrap();
-        let mut obs = vec![0; 147];
-        agir_core::Env::reset(&mut env, 1, &mut obs);
-        let before = env.world().clone();
-        let here = before.agent_pos;
-        assert!(goal_reached(&before, &before, here, false));
-        // A floor cell next to the agent (Empty-5x5 starts at (1, 1)), walled up.
-        let elsewhere = Pos::new(2, 2);
-        assert!(!goal_reached(&before, &before, elsewhere, true));
-        let mut after = before.clone();
-        after.grid.set(elsewhere, agir_grid::object::Object::WALL);
-        assert!(!goal_reached(&before, &after, elsewhere, false));
-        assert!(goal_reached(&before, &after, elsewhere, true));
-    }
-
-    #[test]
-    fn the_goal_is_marked_in_view_or_as_a_compass_at_the_view_edge() {
-        let mut env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0").unwrap();
-        let mut obs = vec![0; 147];
-        agir_core::Env::reset(&mut env, 0, &mut obs);
-        let world = env.world().clone();
-        // Empty-5x5: the agent starts at (1, 1) facing right; the view's agent cell is (3, 6).
-        assert_eq!((world.agent_pos, world.agent_dir), (Pos::new(1, 1), 0));
-        let state = |o: &[u8], i: usize, j: usize| o[(i * 7 + j) * 3 + 2];
-        // Two cells ahead: view (3, 4).
-        let mut o = obs.clone();
-        mark_goal(&world, Pos::new(3, 1), &mut o);
-        assert_eq!(state(&o, 3, 4), GOAL_IN_VIEW);
-        assert_eq!(
-            o.chunks(3).filter(|c| c[2] == GOAL_IN_VIEW).count(),
-            1,
-            "one marked cell"
-        );
-        // Two cells down = two to the agent's right: view (5, 6).
-        let mut o = obs.clone();
-        mark_goal(&world, Pos::new(1, 3), &mut o);
-        assert_eq!(state(&o, 5, 6), GOAL_IN_VIEW);
-        // Far ahead, out of the view: the compass on the view's far edge, straight ahead.
-        let mut o = obs.clone();
-        mark_goal(&world, Pos::new(20, 1), &mut o);
-        assert_eq!(state(&o, 3, 0), GOAL_COMPASS);
-        // Behind and to the left: clamped to the agent's row, leftmost column.
-        let mut o = obs.clone();
-        mark_goal(&world, Pos::new(-9, -9), &mut o);
-        assert_eq!(state(&o, 0, 6), GOAL_COMPASS);
-    }
-
-    #[test]
     fn the_wrapped_environment_pays_reached_goals_and_feeds_the_teacher() {
         let cfg = AmigoConfig {
             teacher_batch: 4,
@@ -749,7 +521,7 @@ mod tests {
         };
         let teacher = SharedTeacher::new(cfg, 3).unwrap();
         let env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0").unwrap();
-        let mut env = AmigoEnv::new(env, teacher.clone());
+        let mut env = AmigoEnv::new(env, std::sync::Arc::new(teacher.clone()));
         let mut obs = vec![0; 147];
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         let (mut reached, mut episode) = (0, 0);
@@ -796,17 +568,22 @@ mod tests {
         let mut env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0").unwrap();
         let mut obs = vec![0; 147];
         agir_core::Env::reset(&mut env, 0, &mut obs);
-        let world = env.world().clone();
-        let target = Pos::new(3, 3);
-        let cell = |p: Pos| p.x as usize * 5 + p.y as usize;
+        let world = agir_grid::inspect::level_view(env.world());
+        let target = (3, 3);
+        let cell = |p: (i32, i32)| p.0 as usize * 5 + p.1 as usize;
         let before = teacher.goal_probabilities(&world)[cell(target)];
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
         for _ in 0..60 {
             // Only goals on the target cell are "reached, slowly enough".
             let batch: Vec<_> = (0..16)
                 .map(|_| {
-                    let g = teacher.propose(&world, &mut rng);
-                    (world.clone(), g, g == target, 10)
+                    let goal = teacher.propose(&world, &mut rng);
+                    GoalOutcome {
+                        level: world.clone(),
+                        goal,
+                        reached: goal == target,
+                        steps: 10,
+                    }
                 })
                 .collect();
             teacher.update(&batch).unwrap();

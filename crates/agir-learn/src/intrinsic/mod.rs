@@ -6,8 +6,8 @@
 //! - [`rnd`]: random network distillation (Burda et al. 2019).
 //! - [`ride`]: RIDE, impact in a learnt embedding (Raileanu & Rocktaschel 2020).
 //! - [`amigo`]: AMIGo (Campero et al. 2021): a teacher proposing goal cells with the threshold
-//!   reward schedule, the student paid for reaching them ([`AmigoEnv`] sets the goals and marks
-//!   them in the student's view).
+//!   reward schedule, the student paid for reaching them (the environments ask the teacher for
+//!   goals through [`agir_core::GoalTeacher`]; the grid's `AmigoEnv` sets and marks them).
 //!
 //! A learner hands a method a [`TransitionBatch`] (the steps of its unrolls) and gets one
 //! unscaled bonus per transition; the coefficient `beta` of [`IntrinsicConfig::coef`] is applied
@@ -26,16 +26,13 @@ pub mod ride;
 pub mod rnd;
 
 use std::collections::HashMap;
-use std::hash::{Hash, Hasher};
 use std::path::Path;
 
-use agir_grid::envs::{GridEnv, Rewardless};
-use agir_grid::object::Kind;
-use agir_grid::world::{GridWorld, Success};
+pub use agir_core::FullState;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-pub use amigo::{Amigo, AmigoConfig, AmigoEnv, SharedTeacher};
+pub use amigo::{Amigo, AmigoConfig, SharedTeacher};
 pub use count::{Count, CountConfig};
 pub use dowham::{Dowham, DowhamConfig, UsefulnessDecay};
 pub use nets::RunningStats;
@@ -206,7 +203,7 @@ pub enum IntrinsicConfig {
     Rnd(RndConfig),
     /// RIDE.
     Ride(RideConfig),
-    /// AMIGo (teacher goals; the environments are wrapped in [`amigo::AmigoEnv`]).
+    /// AMIGo (teacher goals; the environments ask a [`SharedTeacher`] for them).
     Amigo(AmigoConfig),
 }
 
@@ -296,107 +293,6 @@ impl EpisodicCounts {
     }
 }
 
-/// What a learner may ask an environment about its full underlying state (not just the
-/// observation): a key for state counts, and whether the task's success condition holds (for
-/// rewardless runs, where success pays nothing and ends nothing: thesis Table 3.1 counts the
-/// episodes that would have collected the extrinsic reward).
-pub trait FullState {
-    /// A deterministic 64-bit key of the current full state: two equal keys mean, up to hash
-    /// collisions, the same state.
-    fn state_key(&self) -> u64;
-
-    /// Whether the task's success condition holds in the current state (false when unknown).
-    fn task_solved(&self) -> bool {
-        false
-    }
-
-    /// The agent's cell `(x, y)` in the full grid, for state-visitation heatmaps (thesis
-    /// Fig. 3.8, 3.11); `None` when the environment has no such notion.
-    fn agent_cell(&self) -> Option<(u32, u32)> {
-        None
-    }
-
-    /// The full grid's `(width, height)`, for heatmaps; `None` when there is no grid.
-    fn grid_size(&self) -> Option<(u32, u32)> {
-        None
-    }
-
-    /// Whether the last step reached a goal the environment had set the agent (AMIGo's
-    /// [`amigo::AmigoEnv`]); false for environments without such goals.
-    fn goal_reached(&self) -> bool {
-        false
-    }
-}
-
-fn grid_agent_cell(world: &GridWorld) -> Option<(u32, u32)> {
-    let p = world.agent_pos;
-    (p.x >= 0 && p.y >= 0).then_some((p.x as u32, p.y as u32))
-}
-
-/// MiniGrid's success condition in `world`: the agent stands on a goal cell
-/// ([`Success::ReachGoal`]) or carries the target ([`Success::PickupTarget`]).
-pub fn grid_task_solved(world: &GridWorld) -> bool {
-    match world.success {
-        Success::ReachGoal => world
-            .grid
-            .get(world.agent_pos)
-            .is_some_and(|c| c.kind == Kind::Goal),
-        Success::PickupTarget => world.carrying.is_some_and(|c| c.target),
-    }
-}
-
-/// The key of a grid world's full state: the grid cells, the agent's position and direction and
-/// what it carries (the DoWhaM code's `FullyObsWrapper` view; the step counter is left out).
-pub fn grid_state_key(world: &GridWorld) -> u64 {
-    // SipHash with fixed zero keys: deterministic across runs and platforms.
-    #[allow(deprecated)]
-    let mut h = std::hash::SipHasher::new();
-    world.grid.width().hash(&mut h);
-    world.grid.cells().hash(&mut h);
-    world.agent_pos.hash(&mut h);
-    world.agent_dir.hash(&mut h);
-    world.carrying.hash(&mut h);
-    h.finish()
-}
-
-impl FullState for GridEnv {
-    fn state_key(&self) -> u64 {
-        grid_state_key(self.world())
-    }
-
-    fn task_solved(&self) -> bool {
-        grid_task_solved(self.world())
-    }
-
-    fn agent_cell(&self) -> Option<(u32, u32)> {
-        grid_agent_cell(self.world())
-    }
-
-    fn grid_size(&self) -> Option<(u32, u32)> {
-        let g = &self.world().grid;
-        Some((g.width() as u32, g.height() as u32))
-    }
-}
-
-impl FullState for Rewardless {
-    fn state_key(&self) -> u64 {
-        grid_state_key(self.world())
-    }
-
-    fn task_solved(&self) -> bool {
-        grid_task_solved(self.world())
-    }
-
-    fn agent_cell(&self) -> Option<(u32, u32)> {
-        grid_agent_cell(self.world())
-    }
-
-    fn grid_size(&self) -> Option<(u32, u32)> {
-        let g = &self.world().grid;
-        Some((g.width() as u32, g.height() as u32))
-    }
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -460,35 +356,6 @@ pub(crate) mod tests {
         c.reset(8);
         assert_eq!(c.visit(7), 1);
         assert_eq!(c.visit(8), 2);
-    }
-
-    #[test]
-    fn grid_state_key_tells_states_apart() {
-        let mut env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0").unwrap();
-        let mut obs = vec![0; 147];
-        agir_core::Env::reset(&mut env, 0, &mut obs);
-        let k0 = env.state_key();
-        agir_core::Env::step(&mut env, &1, &mut obs).unwrap(); // turn right
-        assert_ne!(env.state_key(), k0);
-        agir_core::Env::step(&mut env, &0, &mut obs).unwrap(); // turn left: back
-        assert_eq!(env.state_key(), k0);
-    }
-
-    #[test]
-    fn rewardless_episodes_still_say_when_the_task_was_solved() {
-        // Empty-5x5: start (1, 1) facing right, goal at (3, 3).
-        let mut env = agir_grid::envs::make("MiniGrid-Empty-5x5-v0")
-            .unwrap()
-            .rewardless();
-        let mut obs = vec![0; 147];
-        agir_core::Env::reset(&mut env, 0, &mut obs);
-        assert!(!env.task_solved());
-        // forward, forward, right, forward, forward: onto the goal.
-        for a in [2, 2, 1, 2, 2] {
-            let st = agir_core::Env::step(&mut env, &a, &mut obs).unwrap();
-            assert_eq!(st.reward, 0.0);
-        }
-        assert!(env.task_solved());
     }
 
     #[test]

@@ -99,7 +99,6 @@ impl PpoConfig {
     /// Checks the values, saying which is wrong.
     pub fn validate(&self) -> Result<(), String> {
         let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
-        agir_grid::envs::lookup(&self.env).map_err(|e| e.to_string())?;
         check(self.total_frames > 0, "total_frames must be > 0")?;
         check(
             self.num_envs > 0 && self.num_steps > 0,

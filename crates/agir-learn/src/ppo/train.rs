@@ -7,8 +7,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use agir_core::seed::splitmix64;
-use agir_core::Env;
-use agir_grid::envs::{make, GridEnv};
+use agir_core::{Env, FullState};
 use burn::module::Module;
 use burn::optim::GradientsParams;
 use burn::tensor::activation::{log_softmax, softmax};
@@ -20,7 +19,6 @@ use serde::{Deserialize, Serialize};
 
 use super::config::PpoConfig;
 use crate::impala::{mask_bias, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll};
-use crate::intrinsic::FullState;
 use crate::metrics::MetricsWriter;
 use crate::nn::{cpu, seeded, to_vec};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
@@ -92,23 +90,6 @@ impl PpoOutcome {
         }
         let tail = &self.episodes[self.episodes.len() - k..];
         tail.iter().map(|e| e.episode_return).sum::<f64>() / k as f64
-    }
-}
-
-/// Trains on the config's environment (its rewardless version if `rewardless`).
-pub fn train(
-    cfg: &PpoConfig,
-    run_dir: Option<&Path>,
-    progress: ProgressMode,
-) -> Result<PpoOutcome, String> {
-    cfg.validate()?;
-    let make_env = |_: u64| make(&cfg.env).map_err(|e| e.to_string());
-    if cfg.rewardless {
-        train_on(cfg, run_dir, progress, |i| {
-            make_env(i).map(GridEnv::rewardless)
-        })
-    } else {
-        train_on(cfg, run_dir, progress, make_env)
     }
 }
 

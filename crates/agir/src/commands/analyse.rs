@@ -204,8 +204,9 @@ pub fn exploration(runs: &[PathBuf], out: &Path) -> Result<ExitCode> {
 /// its largest value on the path. Runs without a state-based bonus (none, AMIGo, whose bonus
 /// depends on the teacher's goal) are skipped.
 pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> {
+    use agir_grid::script::scripted_path;
     use agir_learn::impala::ImpalaConfig;
-    use agir_learn::intrinsic::forced::{bonus_along, scripted_path};
+    use agir_learn::intrinsic::forced::bonus_along;
     if runs.is_empty() {
         bail!("give at least one run directory: agir analyse forced-path RUN... --out DIR");
     }
@@ -216,7 +217,7 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> 
     for dir in expand(runs)? {
         let text = std::fs::read_to_string(dir.join("config.toml"))
             .with_context(|| format!("cannot read {}/config.toml", dir.display()))?;
-        let cfg = ImpalaConfig::from_toml(&text).map_err(|e| anyhow::anyhow!(e))?;
+        let cfg: ImpalaConfig = agir_lab::RunConfig::from_toml(&text)?.into_impala()?;
         let name = cfg.intrinsic.name();
         if matches!(name, "none" | "amigo") {
             eprintln!("skipping {} ({name}: no state-based bonus)", dir.display());

@@ -194,7 +194,7 @@ pub fn dqn(frames: u64, threads: usize, json: bool) -> Result<ExitCode> {
         .num_threads(threads)
         .build_global()
         .map_err(|e| anyhow::anyhow!("cannot set up {threads} threads: {e}"))?;
-    let preset = super::train::PRESETS[1].1;
+    let preset = super::train::preset_text("dqn-f-grid");
     let sets = [
         format!("total_frames={frames}"),
         "eval_episodes=0".to_string(),
@@ -245,7 +245,8 @@ pub fn impala(
     actors: usize,
     json: bool,
 ) -> Result<ExitCode> {
-    use agir_learn::impala::{train, ImpalaConfig, RunOptions};
+    use agir_lab::envs::train_impala as train;
+    use agir_learn::impala::{ImpalaConfig, RunOptions};
     use agir_learn::progress::ProgressMode;
     ensure!(threads >= 1, "--threads must be at least 1");
     ensure!(width >= 1, "--width must be at least 1");

@@ -2,24 +2,27 @@
 
 use std::process::ExitCode;
 
-use agir_core::Env;
+use agir_envs::{EnvSpec, Family};
 use anyhow::Result;
 
-/// Lists every registered environment with its description and spaces.
+/// Lists every registered environment (MiniGrid levels, ForbiddenRooms, text games) with its
+/// spaces at the default parameters, its parameters and its description.
 pub fn run() -> Result<ExitCode> {
-    let width = agir_grid::envs::ENVS
-        .iter()
-        .map(|e| e.id.len())
-        .max()
-        .unwrap_or(0);
-    for info in agir_grid::envs::ENVS {
-        let env = agir_grid::GridEnv::new((info.level)()?)?;
+    let all = agir_envs::entries();
+    let width = all.iter().map(|e| e.id.len()).max().unwrap_or(0);
+    for e in &all {
+        let env = agir_envs::make(&EnvSpec::new(e.id))?;
+        let params = match e.family {
+            // Every MiniGrid level takes the same two; say it once per line all the same.
+            Family::Grid => "params rewardless, view_size".to_string(),
+            f => format!("params {}", f.params().join(", ")),
+        };
         println!(
-            "{:width$}  actions {}  observations {}  {}",
-            info.id,
+            "{:width$}  actions {}  observations {}  {params}  {}",
+            e.id,
             env.action_space(),
             env.observation_space(),
-            info.description
+            e.description
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -11,7 +11,6 @@ pub mod play_text;
 pub mod render;
 pub mod repro;
 pub mod repro_dowham;
-pub mod text_game;
 pub mod train;
 
 use agir_grid::GridEnv;

@@ -12,7 +12,7 @@ use agir_learn::progress::ProgressMode;
 use agir_learn::summary::Summary;
 use anyhow::{bail, Result};
 
-use super::train::{resolve, run_into, PRESETS};
+use super::train::{preset_text, resolve};
 
 /// The methods compared: summary key and label.
 const METHODS: [(&str, &str); 2] = [("dqn", "DQN"), ("dqn_f", "DQN-F")];
@@ -82,11 +82,7 @@ pub fn run(
     let sets = scale_overrides(exp, scale)?;
     let mut work: Vec<(usize, u64, DqnConfig, PathBuf)> = Vec::new();
     for (m, ((key, _), preset)) in METHODS.iter().zip(exp.presets).enumerate() {
-        let text = PRESETS
-            .iter()
-            .find(|p| p.0 == preset)
-            .map(|p| p.1)
-            .unwrap_or_default();
+        let text = preset_text(preset);
         for seed in 0..seeds {
             let mut cfg = resolve(text, &sets)?;
             cfg.seed = seed;
@@ -104,7 +100,7 @@ pub fn run(
                 else {
                     return;
                 };
-                match run_into(&cfg, &dir, ProgressMode::Plain) {
+                match agir_lab::algorithms::train_dqn_run(&cfg, &dir, ProgressMode::Plain, false) {
                     Ok(o) => {
                         eprintln!(
                             "{} seed {seed}: success {:.2}, forbidden/episode {:.1}",

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
 
-use agir_learn::impala::{train, Exploration, ImpalaConfig, RunOptions};
+use agir_lab::envs::train_impala as train;
+use agir_learn::impala::{Exploration, ImpalaConfig, RunOptions};
 use agir_learn::metrics::read_metrics;
 use agir_learn::plot::{self, Colour, Panel, Series};
 use agir_learn::progress::ProgressMode;
@@ -21,39 +22,24 @@ use anyhow::{bail, Context, Result};
 
 use super::train::apply_sets;
 
-/// The IMPALA presets shipped in `experiments/`, by method key, with the figure label.
-pub const IMPALA_PRESETS: [(&str, &str, &str); 6] = [
-    (
-        "dowham",
-        "DoWhaM",
-        include_str!("../../../../experiments/impala-dowham.toml"),
-    ),
-    (
-        "count",
-        "COUNT",
-        include_str!("../../../../experiments/impala-count.toml"),
-    ),
-    (
-        "rnd",
-        "RND",
-        include_str!("../../../../experiments/impala-rnd.toml"),
-    ),
-    (
-        "ride",
-        "RIDE",
-        include_str!("../../../../experiments/impala-ride.toml"),
-    ),
-    (
-        "amigo",
-        "AMIGo",
-        include_str!("../../../../experiments/impala-amigo.toml"),
-    ),
-    (
-        "none",
-        "IMPALA",
-        include_str!("../../../../experiments/impala-none.toml"),
-    ),
+/// The IMPALA presets shipped in `experiments/` (`impala-METHOD`), by method key, with the
+/// figure label.
+pub const IMPALA_PRESETS: [(&str, &str); 6] = [
+    ("dowham", "DoWhaM"),
+    ("count", "COUNT"),
+    ("rnd", "RND"),
+    ("ride", "RIDE"),
+    ("amigo", "AMIGo"),
+    ("none", "IMPALA"),
 ];
+
+/// The text of method `method`'s IMPALA preset.
+fn preset_text(method: &str) -> Option<&'static str> {
+    IMPALA_PRESETS
+        .iter()
+        .any(|p| p.0 == method)
+        .then(|| super::train::preset_text(&format!("impala-{method}")))
+}
 
 /// The figure label of a method key (`dowham` -> `DoWhaM`); unknown keys stand for themselves.
 pub fn label(method: &str) -> &str {
@@ -126,11 +112,7 @@ pub fn parse_methods(list: &str) -> Result<Vec<String>> {
 
 /// The config of one run.
 pub fn run_config(req: &Request<'_>, method: &str, seed: u64) -> Result<ImpalaConfig> {
-    let text = IMPALA_PRESETS
-        .iter()
-        .find(|p| p.0 == method)
-        .map(|p| p.2)
-        .with_context(|| format!("no preset for method `{method}`"))?;
+    let text = preset_text(method).with_context(|| format!("no preset for method `{method}`"))?;
     let frames = match (req.frames, req.scale) {
         (Some(f), _) => f,
         (None, "smoke") => SMOKE_FRAMES,
@@ -154,7 +136,7 @@ pub fn run_config(req: &Request<'_>, method: &str, seed: u64) -> Result<ImpalaCo
     ];
     sets.extend(req.sets.iter().cloned());
     let text = apply_sets(text, &sets)?;
-    ImpalaConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("invalid config: {e}"))
+    Ok(agir_lab::RunConfig::from_toml(&text)?.into_impala()?)
 }
 
 /// Refuses to resume a directory that holds another run (other environment, method, seed or
@@ -428,7 +410,7 @@ mod tests {
 
     #[test]
     fn every_preset_resolves_for_every_scale_and_environment() {
-        for (method, _, _) in IMPALA_PRESETS {
+        for (method, _) in IMPALA_PRESETS {
             for scale in ["smoke", "paper"] {
                 let req = Request {
                     env: "MiniGrid-KeyCorridorS3R3-v0",

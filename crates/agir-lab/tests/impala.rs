@@ -3,7 +3,8 @@
 
 use agir_core::seed::episode_seed;
 use agir_core::Env;
-use agir_learn::impala::{sample, train, ImpalaConfig, NetworkConfig, RunOptions};
+use agir_lab::envs::train_impala as train;
+use agir_learn::impala::{sample, ImpalaConfig, NetworkConfig, RunOptions};
 use agir_learn::intrinsic::{
     AmigoConfig, CountConfig, DowhamConfig, IntrinsicConfig, RideConfig, RndConfig,
 };
@@ -324,7 +325,6 @@ fn rewardless_runs_count_the_episodes_that_solved_the_task() {
 #[test]
 fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
     let _serial = serial();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments");
     let want = [
         ("none", 0.0, 5e-4),
         ("dowham", 0.05, 5e-4),
@@ -334,9 +334,11 @@ fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
         ("amigo", 1.0, 5e-4),
     ];
     for (method, beta, entropy) in want {
-        let path = dir.join(format!("impala-{method}.toml"));
-        let text = std::fs::read_to_string(&path).unwrap();
-        let cfg = ImpalaConfig::from_toml(&text).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+        let name = format!("impala-{method}");
+        let preset = agir_lab::presets::shipped(&name).unwrap();
+        let cfg = agir_lab::RunConfig::from_toml(preset.text)
+            .and_then(agir_lab::RunConfig::into_impala)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(cfg.intrinsic.name(), method);
         assert!((cfg.intrinsic.coef() - beta).abs() < 1e-9, "{method}");
         assert!((cfg.entropy_cost - entropy).abs() < 1e-9, "{method}");

@@ -2,8 +2,23 @@
 //! plain DQN never reads the feedback.
 
 use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
-use agir_learn::dqn::{make_env, train, train_on, DqnConfig, FrontierConfig, FrontierVariant};
+use agir_lab::envs::{dqn_grid_env as make_env, train_dqn as train_with};
+use agir_learn::dqn::{train_on, DqnConfig, FrontierConfig, FrontierVariant};
 use agir_learn::progress::ProgressMode;
+
+/// Trains on the config's maze, as `agir train` does without a run directory option set.
+fn train(
+    cfg: &DqnConfig,
+    run_dir: Option<&std::path::Path>,
+    progress: ProgressMode,
+) -> Result<agir_learn::dqn::TrainOutcome, agir_lab::LabError> {
+    let opts = agir_learn::dqn::RunOptions {
+        run_dir,
+        progress,
+        ..Default::default()
+    };
+    train_with(cfg, opts)
+}
 
 /// Training runs in this file take turns: the backend's thread pool is shared by the tests of
 /// one binary, and runs that overlap can split their float reductions differently, which breaks
@@ -193,7 +208,7 @@ fn adam_with_a_schedule_and_global_clipping_trains() {
 #[test]
 fn a_resumed_run_follows_the_uninterrupted_trajectory() {
     let _serial = serial();
-    use agir_learn::dqn::{train_with, RunOptions};
+    use agir_learn::dqn::RunOptions;
     let cfg = DqnConfig {
         checkpoint_every: 800,
         eval_episodes: 2,

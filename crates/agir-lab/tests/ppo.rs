@@ -2,9 +2,10 @@
 
 use agir_core::{ActionSpace, Env, ObservationSpace, SpaceError, Step};
 use agir_grid::envs::{make, GridEnv};
+use agir_lab::envs::train_ppo as train;
 use agir_learn::impala::NetworkConfig;
 use agir_learn::intrinsic::FullState;
-use agir_learn::ppo::{train, train_on, PpoConfig};
+use agir_learn::ppo::{train_on, PpoConfig};
 use agir_learn::progress::ProgressMode;
 
 /// Runs in this file take turns: the backend's thread pool is shared by the tests of one binary,

@@ -7,10 +7,11 @@ use agir_learn::dqn::{train_layout_on, DqnConfig, RunOptions, TokenBytes};
 use agir_text::generate::{generate, GenerateConfig};
 use agir_text::{Game, TextEnv, TextEnvConfig, Vocabulary};
 
-const PRESET: &str = include_str!("../../../experiments/dqn-f-text.toml");
-
 fn config(frontier: bool) -> DqnConfig {
-    let mut cfg = DqnConfig::from_toml(PRESET).unwrap();
+    let preset = agir_lab::presets::shipped("dqn-f-text").unwrap();
+    let mut cfg = agir_lab::RunConfig::from_toml(preset.text)
+        .and_then(agir_lab::RunConfig::into_dqn)
+        .unwrap();
     cfg.total_frames = 2500;
     cfg.eps_decay_frames = 1250;
     cfg.learning_starts = 300;

@@ -1,0 +1,536 @@
+//! The algorithm registry behind `agir train` and `agir eval`: one [`RunConfig`] variant per
+//! algorithm, read from a preset (its `algorithm` key) or a run directory, checked once, then
+//! trained into a run directory (with resume) or evaluated from its checkpoint.
+//!
+//! Adding an algorithm: its folder in `agir-learn` (config, network, learner, train loop), a
+//! variant here with its `train` and `eval` arms, and a preset in `experiments/`.
+
+use std::path::Path;
+
+use agir_core::Env;
+use agir_learn::dqn::{self, DqnAgent, DqnConfig};
+use agir_learn::impala::{self, ImpalaConfig, Learner};
+use agir_learn::ppo::PpoConfig;
+use agir_learn::progress::ProgressMode;
+use serde_json::json;
+
+use crate::envs;
+use crate::error::LabError;
+use crate::run_dir::{self, Start};
+
+/// The algorithms `agir train` knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Algorithm {
+    /// DQN and DQN-F (thesis ch. 2), on ForbiddenRooms or a text game.
+    Dqn,
+    /// IMPALA (V-trace) with an optional intrinsic reward (thesis ch. 3).
+    Impala,
+    /// PPO with an optional intrinsic reward.
+    Ppo,
+}
+
+/// Every algorithm, in `agir presets` order.
+pub const ALGORITHMS: [Algorithm; 3] = [Algorithm::Dqn, Algorithm::Impala, Algorithm::Ppo];
+
+impl Algorithm {
+    /// The name presets use (`algorithm = "dqn"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Dqn => "dqn",
+            Algorithm::Impala => "impala",
+            Algorithm::Ppo => "ppo",
+        }
+    }
+
+    /// The algorithm called `name`.
+    pub fn from_name(name: &str) -> Result<Algorithm, LabError> {
+        ALGORITHMS
+            .into_iter()
+            .find(|a| a.name() == name)
+            .ok_or_else(|| {
+                LabError::Preset(format!(
+                    "unknown algorithm `{name}`: use one of {}",
+                    ALGORITHMS.map(|a| a.name()).join(", ")
+                ))
+            })
+    }
+}
+
+/// A run's config, checked: one variant per algorithm.
+// One config per run, built once: the size difference between variants costs nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunConfig {
+    /// DQN / DQN-F.
+    Dqn(DqnConfig),
+    /// IMPALA.
+    Impala(ImpalaConfig),
+    /// PPO.
+    Ppo(PpoConfig),
+}
+
+impl RunConfig {
+    /// Reads a config: the algorithm its `algorithm` key names, or (run directories written
+    /// before the key existed) the one algorithm whose config the text is.
+    pub fn from_toml(text: &str) -> Result<RunConfig, LabError> {
+        let mut table: toml::Table = toml::from_str(text)
+            .map_err(|e| LabError::Preset(format!("the config is not valid TOML: {e}")))?;
+        let named = match table.remove("algorithm") {
+            Some(toml::Value::String(name)) => Some(Algorithm::from_name(&name)?),
+            Some(other) => {
+                return Err(LabError::Preset(format!(
+                    "algorithm must be a string (dqn, impala or ppo), got {other}"
+                )))
+            }
+            None => None,
+        };
+        let rest = toml::to_string(&table).map_err(|e| LabError::Preset(e.to_string()))?;
+        let parse = |a: Algorithm| -> Result<RunConfig, String> {
+            Ok(match a {
+                Algorithm::Dqn => RunConfig::Dqn(DqnConfig::from_toml(&rest)?),
+                Algorithm::Impala => RunConfig::Impala(ImpalaConfig::from_toml(&rest)?),
+                Algorithm::Ppo => RunConfig::Ppo(PpoConfig::from_toml(&rest)?),
+            })
+        };
+        if let Some(a) = named {
+            return parse(a).map_err(|e| LabError::Config(format!("{} config: {e}", a.name())));
+        }
+        let parsed: Vec<RunConfig> = ALGORITHMS
+            .into_iter()
+            .filter_map(|a| parse(a).ok())
+            .collect();
+        match <[RunConfig; 1]>::try_from(parsed) {
+            Ok([cfg]) => Ok(cfg),
+            Err(_) => Err(LabError::Preset(
+                "the config does not say which algorithm reads it: add `algorithm = \"dqn\"` \
+                 (or \"impala\", \"ppo\") at its top"
+                    .into(),
+            )),
+        }
+    }
+
+    /// The DQN config, or an error saying which algorithm the config is for.
+    pub fn into_dqn(self) -> Result<DqnConfig, LabError> {
+        match self {
+            RunConfig::Dqn(c) => Ok(c),
+            other => Err(other.wrong("dqn")),
+        }
+    }
+
+    /// The IMPALA config, or an error saying which algorithm the config is for.
+    pub fn into_impala(self) -> Result<ImpalaConfig, LabError> {
+        match self {
+            RunConfig::Impala(c) => Ok(c),
+            other => Err(other.wrong("impala")),
+        }
+    }
+
+    fn wrong(&self, wanted: &str) -> LabError {
+        LabError::Config(format!(
+            "this is a {} config, not a {wanted} one",
+            self.algorithm().name()
+        ))
+    }
+
+    /// The algorithm.
+    pub fn algorithm(&self) -> Algorithm {
+        match self {
+            RunConfig::Dqn(_) => Algorithm::Dqn,
+            RunConfig::Impala(_) => Algorithm::Impala,
+            RunConfig::Ppo(_) => Algorithm::Ppo,
+        }
+    }
+
+    /// The run seed.
+    pub fn seed(&self) -> u64 {
+        match self {
+            RunConfig::Dqn(c) => c.seed,
+            RunConfig::Impala(c) => c.seed,
+            RunConfig::Ppo(c) => c.seed,
+        }
+    }
+
+    /// Sets the run seed.
+    pub fn set_seed(&mut self, seed: u64) {
+        match self {
+            RunConfig::Dqn(c) => c.seed = seed,
+            RunConfig::Impala(c) => c.seed = seed,
+            RunConfig::Ppo(c) => c.seed = seed,
+        }
+    }
+
+    /// The config as its algorithm writes it into a run directory.
+    pub fn to_toml(&self) -> String {
+        match self {
+            RunConfig::Dqn(c) => c.to_toml(),
+            RunConfig::Impala(c) => c.to_toml(),
+            RunConfig::Ppo(c) => c.to_toml(),
+        }
+    }
+
+    /// Checks what the algorithm's own validation cannot: that the environment exists and
+    /// builds with the config's parameters.
+    pub fn check(&self) -> Result<(), LabError> {
+        match self {
+            RunConfig::Dqn(c) if c.env.name == "text" => {
+                let p: agir_envs::TextGameParams = envs::dqn_spec(c).params("text")?;
+                if !p.game.is_empty() && !Path::new(&p.game).exists() {
+                    return Err(LabError::Config(format!(
+                        "env.text.game: {} does not exist",
+                        p.game
+                    )));
+                }
+                Ok(())
+            }
+            RunConfig::Dqn(c) => envs::dqn_grid_env(c).map(drop),
+            RunConfig::Impala(c) => envs::grid_env(&c.env).map(drop),
+            RunConfig::Ppo(c) => envs::grid_env(&c.env).map(drop),
+        }
+    }
+}
+
+/// What a finished run or an evaluation reports: `(name, value)` lines, in order, as `agir
+/// train` and `agir eval` print them (and `result.json` holds them).
+pub type Report = Vec<(&'static str, f64)>;
+
+/// Trains `cfg` into `dir` (a new run, or with `resume` the continuation of the run there):
+/// the resolved config, metrics, checkpoints and `result.json`.
+pub fn train(
+    cfg: &RunConfig,
+    dir: &Path,
+    progress: ProgressMode,
+    resume: bool,
+) -> Result<Report, LabError> {
+    cfg.check()?;
+    let same = |saved: &str| RunConfig::from_toml(saved).map(|s| &s == cfg);
+    let report = match cfg {
+        RunConfig::Dqn(c) => {
+            let start = run_dir::prepare(dir, &c.to_toml(), resume, same, "loop.json")?;
+            return train_dqn(c, dir, progress, start).map(|o| dqn_report(&o));
+        }
+        RunConfig::Impala(c) => {
+            let start = run_dir::prepare(dir, &c.to_toml(), resume, same, "loop.json")?;
+            let opts = impala::RunOptions {
+                run_dir: Some(dir),
+                progress,
+                resume: start == Start::Resume,
+            };
+            let o = envs::train_impala(c, opts)?;
+            let recent = &o.episodes[o.episodes.len().saturating_sub(100)..];
+            vec![
+                ("frames", o.frames as f64),
+                ("sps", o.sps),
+                ("episodes", o.episodes.len() as f64),
+                ("episodic_return", o.recent_return(100)),
+                ("success_rate", share(recent.iter().map(|e| e.success))),
+                (
+                    "task_solved_rate",
+                    share(recent.iter().map(|e| e.task_solved)),
+                ),
+                ("policy_lag", o.mean_policy_lag),
+            ]
+        }
+        RunConfig::Ppo(c) => {
+            if resume {
+                return Err(LabError::RunDir(
+                    "--resume: PPO runs keep no checkpoint yet; start a new run (another --out)"
+                        .into(),
+                ));
+            }
+            run_dir::prepare(dir, &c.to_toml(), false, same, "")?;
+            let o = envs::train_ppo(c, Some(dir), progress)?;
+            let recent = &o.episodes[o.episodes.len().saturating_sub(100)..];
+            vec![
+                ("frames", o.frames as f64),
+                ("sps", o.sps),
+                ("episodes", o.episodes.len() as f64),
+                ("episodic_return", o.recent_return(100)),
+                ("success_rate", share(recent.iter().map(|e| e.success))),
+            ]
+        }
+    };
+    let mut result = report_json(&report);
+    result.insert("algorithm".into(), cfg.algorithm().name().into());
+    run_dir::write_json(&dir.join("result.json"), &serde_json::Value::Object(result))?;
+    Ok(report)
+}
+
+/// Counts (frames, steps, episodes) are integers in `result.json`; the rest are numbers.
+const COUNTS: [&str; 4] = ["frames", "grad_steps", "eval_episodes", "episodes"];
+
+/// A report as a JSON object.
+pub fn report_json(report: &Report) -> serde_json::Map<String, serde_json::Value> {
+    report
+        .iter()
+        .map(|&(k, v)| {
+            let v = if COUNTS.contains(&k) {
+                json!(v as u64)
+            } else {
+                json!(v)
+            };
+            (k.to_string(), v)
+        })
+        .collect()
+}
+
+fn share(flags: impl Iterator<Item = bool>) -> f64 {
+    let (n, k) = flags.fold((0usize, 0usize), |(n, k), f| (n + 1, k + usize::from(f)));
+    k as f64 / n.max(1) as f64
+}
+
+/// The lines of a DQN run's outcome (`result.json`'s keys since the first DQN runs).
+pub fn dqn_report(o: &dqn::TrainOutcome) -> Report {
+    vec![
+        ("frames", o.frames as f64),
+        ("grad_steps", o.grad_steps as f64),
+        ("sps", o.sps),
+        ("eval_episodes", o.eval.len() as f64),
+        ("success_rate", o.eval_success_rate()),
+        ("forbidden_per_episode", o.eval_forbidden_per_episode()),
+    ]
+}
+
+/// Trains a DQN run into `dir` (a new run, or with `resume` its continuation) and returns its
+/// outcome (curves and Q-value snapshots included) after writing `result.json`.
+pub fn train_dqn_run(
+    cfg: &DqnConfig,
+    dir: &Path,
+    progress: ProgressMode,
+    resume: bool,
+) -> Result<dqn::TrainOutcome, LabError> {
+    let run = RunConfig::Dqn(cfg.clone());
+    run.check()?;
+    let same = |saved: &str| RunConfig::from_toml(saved).map(|s| s == run);
+    let start = run_dir::prepare(dir, &cfg.to_toml(), resume, same, "loop.json")?;
+    train_dqn(cfg, dir, progress, start)
+}
+
+/// Trains a DQN run into a prepared directory and writes its `result.json`. Text games are
+/// saved beside the run (`game.json`): a generated one can be evaluated without regenerating it, and a resumed run
+/// checks that it plays the same game.
+pub fn train_dqn(
+    cfg: &DqnConfig,
+    dir: &Path,
+    progress: ProgressMode,
+    start: Start,
+) -> Result<dqn::TrainOutcome, LabError> {
+    let opts = dqn::RunOptions {
+        run_dir: Some(dir),
+        progress,
+        resume: start != Start::Fresh,
+        stop_at: None,
+    };
+    let run =
+        |r: Result<(dqn::TrainOutcome, DqnAgent), String>| r.map(|(o, _)| o).map_err(LabError::Run);
+    let out = if cfg.env.name == "text" {
+        let game = envs::dqn_text_game(cfg, None)?;
+        let saved = dir.join("game.json");
+        match std::fs::read_to_string(&saved) {
+            Ok(prev) if prev != game.json => {
+                return Err(LabError::RunDir(format!(
+                    "--resume: {} was trained on another game than the config names now",
+                    dir.display()
+                )))
+            }
+            Ok(_) => {}
+            Err(_) => run_dir::write_atomic(&saved, game.json.as_bytes())?,
+        }
+        let (mut env, layout) = (game.env, game.layout);
+        let mut probe = env.clone();
+        run(dqn::train_layout_on(
+            cfg, &mut env, &mut probe, layout, opts,
+        ))?
+    } else {
+        let (mut env, mut probe) = (envs::dqn_grid_env(cfg)?, envs::dqn_grid_env(cfg)?);
+        run(dqn::train_agent_on(cfg, &mut env, &mut probe, opts))?
+    };
+    let result = report_json(&dqn_report(&out));
+    run_dir::write_json(&dir.join("result.json"), &serde_json::Value::Object(result))?;
+    Ok(out)
+}
+
+/// Evaluates the run in `dir` from its checkpoint over `episodes` episodes (seeds apart from
+/// training's): DQN greedily (success rate, forbidden actions per episode), IMPALA by sampling
+/// its policy as its actors do (return, success rate), on the task's own environment (an
+/// AMIGo student without its teacher's goals).
+pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
+    if episodes == 0 {
+        return Err(LabError::Config("--episodes must be at least 1".into()));
+    }
+    let path = dir.join("config.toml");
+    let text = std::fs::read_to_string(&path).map_err(|_| {
+        LabError::RunDir(format!(
+            "{} is not a run directory (no config.toml)",
+            dir.display()
+        ))
+    })?;
+    let cfg = RunConfig::from_toml(&text)
+        .map_err(|e| LabError::RunDir(format!("{}: {e}", path.display())))?;
+    let checkpoint = dir.join("checkpoint");
+    // DQN keeps its final networks in the run directory, IMPALA its checkpoint directory.
+    let saved = match cfg.algorithm() {
+        Algorithm::Dqn => dir.join("q.safetensors"),
+        _ => checkpoint.join("loop.json"),
+    };
+    if !saved.exists() {
+        return Err(LabError::RunDir(format!(
+            "{} has no trained network to evaluate{}",
+            dir.display(),
+            match cfg.algorithm() {
+                Algorithm::Ppo => " (PPO runs keep none yet)",
+                Algorithm::Dqn => " yet: DQN writes it when training ends",
+                Algorithm::Impala => " yet: train it until its first checkpoint",
+            }
+        )));
+    }
+    match &cfg {
+        RunConfig::Dqn(c) => eval_dqn(c, dir, episodes),
+        RunConfig::Impala(c) => eval_impala(c, &checkpoint, episodes),
+        RunConfig::Ppo(_) => Err(LabError::RunDir("PPO runs keep no checkpoint yet".into())),
+    }
+}
+
+fn eval_dqn(cfg: &DqnConfig, dir: &Path, episodes: u64) -> Result<Report, LabError> {
+    if cfg.env.name == "text" {
+        let path = dir.join("game.json");
+        let json = std::fs::read_to_string(&path).map_err(|e| LabError::io(&path, e))?;
+        let game = envs::dqn_text_game(cfg, Some(json))?;
+        let (mut env, layout) = (game.env, game.layout);
+        let actions = env.action_space().cardinality().unwrap_or(0) as usize;
+        let mut agent = DqnAgent::with_layout(cfg, actions, layout)
+            .map_err(|e| LabError::Config(e.to_string()))?;
+        agent.load(dir).map_err(LabError::Run)?;
+        return dqn_episodes(cfg, &mut agent, &mut env, episodes);
+    }
+    let mut env = envs::dqn_grid_env(cfg)?;
+    let view = env.observation_space().shape[1];
+    let mut agent = DqnAgent::new(cfg, 3 * cfg.env.zones, cfg.env.frames, view)
+        .map_err(|e| LabError::Config(e.to_string()))?;
+    agent.load(dir).map_err(LabError::Run)?;
+    dqn_episodes(cfg, &mut agent, &mut env, episodes)
+}
+
+fn dqn_episodes<E: Env<Obs = u8, Action = u32>>(
+    cfg: &DqnConfig,
+    agent: &mut DqnAgent,
+    env: &mut E,
+    episodes: u64,
+) -> Result<Report, LabError> {
+    let mut obs = vec![0u8; env.observation_space().len()];
+    let (mut success, mut forbidden) = (0u64, 0u64);
+    for e in 0..episodes {
+        let seed = agir_core::seed::episode_seed(cfg.seed ^ 0xE7A1, 1, e);
+        let st = dqn::play_episode(agent, env, seed, 0.0, &mut obs)
+            .map_err(|e| LabError::Run(e.to_string()))?;
+        success += u64::from(st.success);
+        forbidden += st.forbidden;
+    }
+    let n = episodes as f64;
+    Ok(vec![
+        ("episodes", n),
+        ("success_rate", success as f64 / n),
+        ("forbidden_per_episode", forbidden as f64 / n),
+    ])
+}
+
+fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<Report, LabError> {
+    let probe = envs::grid_env(&cfg.env)?;
+    let view = probe.observation_space().shape[0];
+    let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
+    let mut learner = Learner::new(cfg, view, actions).map_err(LabError::Config)?;
+    learner.load(checkpoint).map_err(LabError::Run)?;
+    let net = learner.policy();
+    // Episodes numbered far above any training episode, on their own sampling stream.
+    let copies = episodes.min(16) as usize;
+    let first_episode = 1 << 40;
+    let seed = cfg.seed ^ 0xE7A1;
+    let mut finished = Vec::new();
+    let play = |finished: &mut Vec<impala::EpisodeStats>| -> Result<(), LabError> {
+        macro_rules! run_actor {
+            ($make:expr) => {{
+                let envs = (0..copies)
+                    .map(|_| $make)
+                    .collect::<Result<Vec<_>, LabError>>()?;
+                let mut actor = impala::Actor::new(envs, 0, first_episode, seed, u64::MAX);
+                while (finished.len() as u64) < episodes {
+                    let (_, done) = actor
+                        .unroll(&net, learner.steps(), cfg.unroll_length)
+                        .map_err(LabError::Run)?;
+                    finished.extend(done);
+                }
+            }};
+        }
+        if cfg.rewardless {
+            run_actor!(envs::grid_env(&cfg.env).map(|e| e.rewardless()));
+        } else {
+            run_actor!(envs::grid_env(&cfg.env));
+        }
+        Ok(())
+    };
+    play(&mut finished)?;
+    finished.truncate(episodes as usize);
+    let n = finished.len().max(1) as f64;
+    Ok(vec![
+        ("episodes", finished.len() as f64),
+        (
+            "episodic_return",
+            finished.iter().map(|e| e.episode_return).sum::<f64>() / n,
+        ),
+        ("success_rate", share(finished.iter().map(|e| e.success))),
+        (
+            "task_solved_rate",
+            share(finished.iter().map(|e| e.task_solved)),
+        ),
+        (
+            "episode_length",
+            finished.iter().map(|e| e.length as f64).sum::<f64>() / n,
+        ),
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::PRESETS;
+
+    #[test]
+    fn every_shipped_preset_reads_as_its_algorithm_and_checks() {
+        for p in PRESETS {
+            let cfg = RunConfig::from_toml(p.text).unwrap_or_else(|e| panic!("{}: {e}", p.name));
+            let algo = p.name.split('-').next().unwrap();
+            assert_eq!(cfg.algorithm().name(), algo, "{}", p.name);
+            cfg.check().unwrap_or_else(|e| panic!("{}: {e}", p.name));
+        }
+    }
+
+    #[test]
+    fn run_configs_without_the_key_are_recognised_and_bad_names_refused() {
+        for cfg in [
+            RunConfig::Dqn(DqnConfig::default()),
+            RunConfig::Impala(ImpalaConfig::default()),
+            RunConfig::Ppo(PpoConfig::default()),
+        ] {
+            assert_eq!(RunConfig::from_toml(&cfg.to_toml()).unwrap(), cfg);
+        }
+        let e = RunConfig::from_toml("algorithm = \"a2c\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a2c") && e.contains("impala"), "{e}");
+        let e = RunConfig::from_toml("seed = 3").unwrap_err().to_string();
+        assert!(e.contains("algorithm = "), "{e}");
+        let e = RunConfig::from_toml("algorithm = \"impala\"\nactor = 2")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("actor"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_environment_is_reported_with_the_closest_ids() {
+        let cfg = RunConfig::from_toml("algorithm = \"impala\"\nenv = \"MiniGrid-Nope\"").unwrap();
+        let e = cfg.check().unwrap_err().to_string();
+        assert!(
+            e.contains("unknown environment") && e.contains("agir envs"),
+            "{e}"
+        );
+    }
+}

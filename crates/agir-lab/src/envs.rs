@@ -1,0 +1,159 @@
+//! The environments each algorithm's config names, built from `agir-envs`' registry, and the
+//! training entry points that put them together with the algorithms of `agir-learn` (which
+//! reach environments only through `agir-core`'s contract).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use agir_core::seed::splitmix64;
+use agir_envs::{EnvSpec, ForbiddenRoomsParams, GridParams, TextGameParams};
+use agir_grid::envs::{AmigoEnv, ForbiddenRooms, GridEnv};
+use agir_learn::dqn::{DqnConfig, ObsLayout, TokenBytes};
+use agir_learn::impala::{ImpalaConfig, RunOptions, TrainOutcome};
+use agir_learn::intrinsic::{Amigo, IntrinsicConfig, IntrinsicReward, SharedTeacher};
+use agir_learn::ppo::{PpoConfig, PpoOutcome};
+use agir_learn::progress::ProgressMode;
+use agir_text::TextEnv;
+
+use crate::error::LabError;
+
+/// The MiniGrid level `id` (MiniGrid's 7 x 7 view), or the registry's error with the closest
+/// ids.
+pub fn grid_env(id: &str) -> Result<GridEnv, LabError> {
+    Ok(agir_envs::registry::grid(id, &GridParams::default())?)
+}
+
+/// Trains IMPALA on the config's environment: its rewardless version if `rewardless`, and
+/// with AMIGo each copy wrapped in [`AmigoEnv`], all asking one teacher for goals.
+pub fn train_impala(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, LabError> {
+    cfg.validate().map_err(LabError::Config)?;
+    grid_env(&cfg.env)?;
+    let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
+    let run = |r: Result<TrainOutcome, String>| r.map_err(LabError::Run);
+    if let IntrinsicConfig::Amigo(a) = &cfg.intrinsic {
+        // The teacher is shared by every environment (goals) and the learner (checkpoints).
+        let teacher = SharedTeacher::new(a.clone(), splitmix64(cfg.seed ^ 0xA_1160))
+            .map_err(|e| LabError::Config(e.to_string()))?;
+        let method: Box<dyn IntrinsicReward> = Box::new(Amigo::new(teacher.clone()));
+        let shared: Arc<dyn agir_core::GoalTeacher> = Arc::new(teacher);
+        return if cfg.rewardless {
+            let wrap = |i| make_env(i).map(|e| AmigoEnv::new(e.rewardless(), shared.clone()));
+            run(agir_learn::impala::train_with(
+                cfg,
+                opts,
+                wrap,
+                Some(method),
+            ))
+        } else {
+            let wrap = |i| make_env(i).map(|e| AmigoEnv::new(e, shared.clone()));
+            run(agir_learn::impala::train_with(
+                cfg,
+                opts,
+                wrap,
+                Some(method),
+            ))
+        };
+    }
+    if cfg.rewardless {
+        run(agir_learn::impala::train_on(cfg, opts, |i| {
+            make_env(i).map(GridEnv::rewardless)
+        }))
+    } else {
+        run(agir_learn::impala::train_on(cfg, opts, make_env))
+    }
+}
+
+/// Trains PPO on the config's environment (its rewardless version if `rewardless`).
+pub fn train_ppo(
+    cfg: &PpoConfig,
+    run_dir: Option<&Path>,
+    progress: ProgressMode,
+) -> Result<PpoOutcome, LabError> {
+    cfg.validate().map_err(LabError::Config)?;
+    grid_env(&cfg.env)?;
+    let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
+    let r = if cfg.rewardless {
+        agir_learn::ppo::train_on(cfg, run_dir, progress, |i| {
+            make_env(i).map(GridEnv::rewardless)
+        })
+    } else {
+        agir_learn::ppo::train_on(cfg, run_dir, progress, make_env)
+    };
+    r.map_err(LabError::Run)
+}
+
+/// The environment of a DQN config as a registry spec (`forbidden-rooms` or `text` with their
+/// parameters).
+pub fn dqn_spec(cfg: &DqnConfig) -> EnvSpec {
+    let e = &cfg.env;
+    let mut spec = EnvSpec::new(e.name.clone());
+    if e.name == "text" {
+        if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(&e.text) {
+            spec.params = map;
+        }
+        spec.params.insert("max_steps".into(), e.max_steps.into());
+    } else {
+        for (k, v) in [
+            ("size", e.size as u64),
+            ("zones", e.zones as u64),
+            ("frames", e.frames as u64),
+            ("max_steps", u64::from(e.max_steps)),
+        ] {
+            spec.params.insert(k.into(), v.into());
+        }
+    }
+    spec
+}
+
+/// The ForbiddenRooms maze of a DQN config (`env.name = "forbidden-rooms"`).
+pub fn dqn_grid_env(cfg: &DqnConfig) -> Result<ForbiddenRooms, LabError> {
+    if cfg.env.name != "forbidden-rooms" {
+        return Err(LabError::Config(format!(
+            "env.name = \"{}\" is not the grid maze (forbidden-rooms)",
+            cfg.env.name
+        )));
+    }
+    let p: ForbiddenRoomsParams = dqn_spec(cfg).params("forbidden-rooms")?;
+    Ok(agir_envs::registry::forbidden_rooms(&p)?)
+}
+
+/// Trains DQN on the config's ForbiddenRooms maze (a second copy takes the Q-value snapshots).
+pub fn train_dqn(
+    cfg: &DqnConfig,
+    opts: agir_learn::dqn::RunOptions<'_>,
+) -> Result<agir_learn::dqn::TrainOutcome, LabError> {
+    let (mut env, mut probe) = (dqn_grid_env(cfg)?, dqn_grid_env(cfg)?);
+    agir_learn::dqn::train_agent_on(cfg, &mut env, &mut probe, opts)
+        .map(|(o, _)| o)
+        .map_err(LabError::Run)
+}
+
+/// A text game ready for DQN: the environment (token observations as the replay's bytes), the
+/// Q-network's observation layout and the game JSON (saved beside a run, so that it can be
+/// evaluated and replayed).
+pub struct DqnTextGame {
+    /// The environment.
+    pub env: TokenBytes<TextEnv>,
+    /// The observation layout of the Q-network.
+    pub layout: ObsLayout,
+    /// The game JSON played.
+    pub json: String,
+}
+
+/// The text game of a DQN config (`env.name = "text"`): `json` when given (a run's saved
+/// game), else the game its `env.text` names (a file, or generated from its values).
+pub fn dqn_text_game(cfg: &DqnConfig, json: Option<String>) -> Result<DqnTextGame, LabError> {
+    let p: TextGameParams = dqn_spec(cfg).params("text")?;
+    let json = match json {
+        Some(j) => j,
+        None => agir_envs::registry::text_game_json(&p)?,
+    };
+    let game = agir_envs::registry::text_game_from_json(&p, json)?;
+    let env = TokenBytes::new(game.env).map_err(LabError::Config)?;
+    let layout = env.layout(game.vocab_len);
+    Ok(DqnTextGame {
+        env,
+        layout,
+        json: game.json,
+    })
+}

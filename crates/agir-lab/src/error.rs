@@ -1,0 +1,43 @@
+//! The errors of the experiments library.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Why a preset could not be read, a run trained or a run evaluated.
+#[derive(Debug, Error)]
+pub enum LabError {
+    /// A preset or config is not valid TOML, or names no known algorithm.
+    #[error("{0}")]
+    Preset(String),
+    /// A config value is wrong (the message names it and what it should be).
+    #[error("invalid config: {0}")]
+    Config(String),
+    /// The environment a config names could not be made.
+    #[error(transparent)]
+    Env(#[from] agir_envs::EnvError),
+    /// A file could not be read or written.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// A run directory cannot be used as asked (the message says what to do).
+    #[error("{0}")]
+    RunDir(String),
+    /// Training or evaluation failed.
+    #[error("{0}")]
+    Run(String),
+}
+
+impl LabError {
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> LabError {
+        LabError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
