@@ -72,9 +72,11 @@ pub enum RunConfig {
 impl RunConfig {
     /// Reads a config: the algorithm its `algorithm` key names, or (run directories written
     /// before the key existed) the one algorithm whose config the text is.
+    /// An `extends` chain is resolved against the shipped presets, and `[scale.*]` tables are
+    /// dropped (the preset as it is; see [`crate::presets`]).
     pub fn from_toml(text: &str) -> Result<RunConfig, LabError> {
-        let mut table: toml::Table = toml::from_str(text)
-            .map_err(|e| LabError::Preset(format!("the config is not valid TOML: {e}")))?;
+        let mut table = crate::presets::resolve(text, None, 0)?;
+        crate::presets::apply_scale(&mut table, None)?;
         let named = match table.remove("algorithm") {
             Some(toml::Value::String(name)) => Some(Algorithm::from_name(&name)?),
             Some(other) => {

@@ -30,6 +30,15 @@ pub enum LabError {
     /// Training or evaluation failed.
     #[error("{0}")]
     Run(String),
+    /// A summary could not be built or written.
+    #[error(transparent)]
+    Summary(#[from] crate::summary::SummaryError),
+    /// A figure could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// A run's metrics could not be read back.
+    #[error(transparent)]
+    Metrics(#[from] agir_learn::metrics::MetricsError),
 }
 
 impl LabError {

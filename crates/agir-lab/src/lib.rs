@@ -18,8 +18,11 @@
 pub mod algorithms;
 pub mod envs;
 mod error;
+pub mod experiments;
+pub mod plot;
 pub mod presets;
 pub mod run_dir;
+pub mod summary;
 
 pub use algorithms::{Algorithm, RunConfig};
 pub use error::LabError;

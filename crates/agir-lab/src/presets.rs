@@ -3,6 +3,14 @@
 //! A preset is a TOML file of `experiments/` whose `algorithm` key names the algorithm that
 //! reads the rest (`dqn`, `impala`, `ppo`). The files are embedded in the binary, so `agir
 //! train dqn-f-grid` works from any directory; a path to a TOML file works too.
+//!
+//! Presets are data in layers, resolved on the TOML tree before any config reads them:
+//!
+//! 1. `extends = "base.toml"`: the base preset (a shipped one by name, or a file beside the
+//!    preset), overlaid key by key: tables merge, values of the overlay win;
+//! 2. `[scale.NAME]`: the overrides of a scale (`agir repro ... --scale smoke`), applied only
+//!    when that scale is asked for (`agir train` uses the preset as it is: the paper's values);
+//! 3. `--set key=value`: the user's overrides, last.
 
 use std::path::Path;
 
@@ -56,9 +64,121 @@ pub fn shipped(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
 }
 
-/// Reads a preset file, or a shipped preset by name; returns its name (the file stem) and
-/// text.
+/// Reads a preset file, or a shipped preset by name, with its `extends` chain resolved;
+/// returns its name (the file stem) and the resolved TOML.
 pub fn read(path: &Path) -> Result<(String, String), LabError> {
+    let (stem, text) = read_raw(path)?;
+    let origin = path
+        .exists()
+        .then(|| path.parent().unwrap_or(Path::new(".")));
+    let table = resolve(&text, origin, 0)?;
+    Ok((stem, to_text(&table)?))
+}
+
+fn to_text(table: &toml::Table) -> Result<String, LabError> {
+    toml::to_string(table).map_err(|e| LabError::Preset(e.to_string()))
+}
+
+/// Bases a preset may stack, at most (a loop of `extends` stops here).
+const MAX_EXTENDS: usize = 8;
+
+/// Parses `text` and resolves its `extends` chain: a base is a file in `origin` (the directory
+/// of the preset that names it) when there is one, else the shipped preset of that name.
+pub fn resolve(text: &str, origin: Option<&Path>, depth: usize) -> Result<toml::Table, LabError> {
+    let mut table: toml::Table = toml::from_str(text)
+        .map_err(|e| LabError::Preset(format!("the config is not valid TOML: {e}")))?;
+    let Some(base) = table.remove("extends") else {
+        return Ok(table);
+    };
+    let Some(name) = base.as_str() else {
+        return Err(LabError::Preset(format!(
+            "extends must name a preset file (extends = \"base.toml\"), got {base}"
+        )));
+    };
+    if depth >= MAX_EXTENDS {
+        return Err(LabError::Preset(format!(
+            "extends = \"{name}\": more than {MAX_EXTENDS} bases stacked (a loop?)"
+        )));
+    }
+    let path = origin.map(|o| o.join(name));
+    let (base_text, base_origin) = match &path {
+        Some(p) if p.exists() => (
+            std::fs::read_to_string(p).map_err(|e| LabError::io(p, e))?,
+            p.parent().map(Path::to_path_buf),
+        ),
+        _ => {
+            let stem = name.strip_suffix(".toml").unwrap_or(name);
+            let p = shipped(stem).ok_or_else(|| {
+                LabError::Preset(format!(
+                    "extends = \"{name}\": no such file{} and no shipped preset `{stem}`",
+                    path.as_ref()
+                        .map(|p| format!(" ({})", p.display()))
+                        .unwrap_or_default()
+                ))
+            })?;
+            (p.text.to_string(), None)
+        }
+    };
+    let mut merged = resolve(&base_text, base_origin.as_deref(), depth + 1)?;
+    merge(&mut merged, table);
+    Ok(merged)
+}
+
+/// Overlays `over` on `base`: tables merge key by key, any other value of `over` replaces.
+pub fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Applies the overrides of scale `scale` (`[scale.NAME]`) to `table` and removes every scale
+/// table. `None` (the preset as it is) only removes them.
+pub fn apply_scale(table: &mut toml::Table, scale: Option<&str>) -> Result<(), LabError> {
+    let scales = match table.remove("scale") {
+        None => toml::Table::new(),
+        Some(toml::Value::Table(t)) => t,
+        Some(other) => {
+            return Err(LabError::Preset(format!(
+                "scale must be tables of overrides ([scale.smoke]), got {other}"
+            )))
+        }
+    };
+    let Some(name) = scale else {
+        return Ok(());
+    };
+    match scales.get(name) {
+        Some(toml::Value::Table(t)) => {
+            merge(table, t.clone());
+            Ok(())
+        }
+        _ if name == "paper" => Ok(()),
+        _ => {
+            let mut names: Vec<&str> = scales.keys().map(String::as_str).collect();
+            names.push("paper");
+            Err(LabError::Preset(format!(
+                "unknown scale `{name}`: this preset has {}",
+                names.join(", ")
+            )))
+        }
+    }
+}
+
+/// A shipped preset (with its `extends` chain) at scale `scale`, with `--set` overrides, as
+/// TOML text.
+pub fn shipped_at(name: &str, scale: Option<&str>, sets: &[String]) -> Result<String, LabError> {
+    let p = shipped(name).ok_or_else(|| LabError::Preset(format!("no shipped preset `{name}`")))?;
+    let mut table = resolve(p.text, None, 0)?;
+    apply_scale(&mut table, scale)?;
+    apply_sets(&to_text(&table)?, sets)
+}
+
+/// Reads a preset file or a shipped preset by name, as it is written.
+fn read_raw(path: &Path) -> Result<(String, String), LabError> {
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
@@ -70,7 +190,6 @@ pub fn read(path: &Path) -> Result<(String, String), LabError> {
             Err(LabError::io(path, e))
         }
         Err(_) => shipped(&stem)
-            .filter(|_| path.extension().is_none() || path.parent() == Some(Path::new("")))
             .map(|p| (stem.clone(), p.text.to_string()))
             .ok_or_else(|| {
                 LabError::Preset(format!(
@@ -120,7 +239,7 @@ mod tests {
     fn every_preset_names_its_algorithm_and_says_what_it_is() {
         for p in PRESETS {
             assert!(!p.description().is_empty(), "{}", p.name);
-            let table: toml::Table = toml::from_str(p.text).unwrap();
+            let table = resolve(p.text, None, 0).unwrap();
             let algo = table["algorithm"].as_str().unwrap();
             assert!(
                 ["dqn", "impala", "ppo"].contains(&algo),
@@ -150,6 +269,74 @@ mod tests {
         let e = read(Path::new("no-such-preset")).unwrap_err().to_string();
         assert!(
             e.contains("agir presets") && e.contains("impala-dowham"),
+            "{e}"
+        );
+    }
+}
+
+#[cfg(test)]
+mod layer_tests {
+    use super::*;
+
+    #[test]
+    fn overlays_merge_tables_and_win_on_values() {
+        let dqn_f = resolve(shipped("dqn-f-grid").unwrap().text, None, 0).unwrap();
+        let dqn = resolve(shipped("dqn-grid").unwrap().text, None, 0).unwrap();
+        assert!(dqn_f.contains_key("frontier") && !dqn.contains_key("frontier"));
+        assert_eq!(dqn_f["env"], dqn["env"]);
+        let ride = resolve(shipped("impala-ride").unwrap().text, None, 0).unwrap();
+        assert_eq!(ride["entropy_cost"].as_float(), Some(0.001));
+        assert_eq!(ride["network"]["width"].as_integer(), Some(128));
+        assert_eq!(ride["algorithm"].as_str(), Some("impala"));
+    }
+
+    #[test]
+    fn bases_are_files_beside_the_preset_and_loops_stop() {
+        let dir = std::env::temp_dir().join(format!("agir-presets-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("base.toml"), "a = 1\n[t]\nx = 1\ny = 2\n").unwrap();
+        std::fs::write(
+            dir.join("top.toml"),
+            "extends = \"base.toml\"\n[t]\ny = 3\n",
+        )
+        .unwrap();
+        let (_, text) = read(&dir.join("top.toml")).unwrap();
+        let t: toml::Table = toml::from_str(&text).unwrap();
+        assert_eq!(t["a"].as_integer(), Some(1));
+        assert_eq!(t["t"]["x"].as_integer(), Some(1));
+        assert_eq!(t["t"]["y"].as_integer(), Some(3));
+        std::fs::write(dir.join("loop.toml"), "extends = \"loop.toml\"\n").unwrap();
+        let e = read(&dir.join("loop.toml")).unwrap_err().to_string();
+        assert!(e.contains("loop"), "{e}");
+        let e = resolve("extends = \"nothing.toml\"", Some(&dir), 0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no shipped preset `nothing`"), "{e}");
+    }
+
+    #[test]
+    fn scales_apply_only_when_asked_and_unknown_ones_are_named() {
+        let smoke: toml::Table =
+            toml::from_str(&shipped_at("dqn-f-grid", Some("smoke"), &[]).unwrap()).unwrap();
+        assert_eq!(smoke["total_frames"].as_integer(), Some(6000));
+        assert!(!smoke.contains_key("scale"));
+        let paper: toml::Table =
+            toml::from_str(&shipped_at("dqn-f-grid", Some("paper"), &[]).unwrap()).unwrap();
+        assert_eq!(paper["total_frames"].as_integer(), Some(120_000));
+        let set: toml::Table = toml::from_str(
+            &shipped_at("dqn-f-grid", Some("smoke"), &["total_frames=7000".into()]).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            set["total_frames"].as_integer(),
+            Some(7000),
+            "--set comes last"
+        );
+        let e = shipped_at("dqn-f-grid", Some("huge"), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown scale `huge`") && e.contains("smoke"),
             "{e}"
         );
     }

@@ -7,7 +7,7 @@ use crate::error::LabError;
 
 /// Writes `bytes` to `path` atomically (a temporary file beside it, then a rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
-    agir_learn::summary::write_atomic(path, bytes).map_err(|e| LabError::io(path, e))
+    agir_learn::atomic::write_atomic(path, bytes).map_err(|e| LabError::io(path, e))
 }
 
 /// Writes `value` as pretty JSON to `path`, atomically.

@@ -26,10 +26,10 @@ pub fn load_module<M: Module>(module: &mut M, path: &Path) -> Result<(), String>
         .map_err(|e| format!("cannot load {}: {e}", path.display()))
 }
 
-/// Writes `value` as JSON to `path` atomically ([`crate::summary::write_atomic`]).
+/// Writes `value` as JSON to `path` atomically ([`crate::atomic::write_atomic`]).
 pub fn write_json<S: serde::Serialize + ?Sized>(path: &Path, value: &S) -> Result<(), String> {
     let json = serde_json::to_string(value).map_err(|e| e.to_string())?;
-    crate::summary::write_atomic(path, json.as_bytes())
+    crate::atomic::write_atomic(path, json.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 

@@ -1,14 +1,16 @@
 //! # agir-learn: networks and learning algorithms
 //!
 //! What every algorithm of agir shares, and the algorithms themselves. Algorithms reach
-//! environments only through the [`agir_core::Env`] contract.
+//! environments only through the [`agir_core::Env`] contract (and its optional
+//! [`agir_core::FullState`]); experiments, presets, summaries and figures are `agir-lab`'s.
 //!
+//! - [`atomic`]: atomic file writes (results, metrics, checkpoints).
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
 //! - [`impala`]: IMPALA actor-critic with V-trace, actors on threads, the RIDE/TorchBeast
 //!   MiniGrid network, intrinsic rewards plugged in.
 //! - [`intrinsic`]: intrinsic rewards behind one interface: DoWhaM (thesis 3.4), COUNT, RND,
-//!   RIDE.
+//!   RIDE, AMIGo's teacher.
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
 //! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
 //! - [`optim`]: RMSprop and Adam, learning-rate schedules, global-norm gradient clipping.
@@ -19,11 +21,9 @@
 //!   duplicated rows, and read back for reports.
 //! - [`ppo`]: PPO (clipped surrogate, GAE, value clipping, action masks) on IMPALA's rollouts.
 //! - [`progress`]: progress bar of a long run (frames, SPS, latest return), plain lines in logs.
-//! - [`plot`]: figures as PNG/SVG: curves with a standard-deviation band over seeds, panels,
-//!   grouped bars, heatmaps.
-//! - [`summary`]: the shared `summary.json` of every `agir repro`, and atomic file writes.
 #![deny(missing_docs)]
 
+pub mod atomic;
 pub mod checkpoint;
 pub mod dqn;
 pub mod impala;
@@ -32,9 +32,7 @@ pub mod losses;
 pub mod metrics;
 pub mod nn;
 pub mod optim;
-pub mod plot;
 pub mod ppo;
 pub mod progress;
 pub mod replay;
 pub mod returns;
-pub mod summary;

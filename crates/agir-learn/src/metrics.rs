@@ -17,7 +17,7 @@ use std::fs::{self, File, OpenOptions};
 use std::io;
 use std::path::{Path, PathBuf};
 
-use crate::summary::write_atomic;
+use crate::atomic::write_atomic;
 
 /// Name of the metrics file inside a run directory.
 pub const METRICS_FILE: &str = "metrics.csv";

@@ -106,38 +106,8 @@ enum Command {
     },
     /// Reproduce an experiment of the thesis with several seeds.
     Repro {
-        /// Which: dqn-f-grid (DQN vs DQN-F on ForbiddenRooms, Fig. 2.8 and 2.10), dqn-f-text
-        /// (on a generated text game, Fig. 2.9) or dowham (IMPALA with each intrinsic reward
-        /// on --env, Fig. 3.7; runs resume from their checkpoints when run again).
-        experiment: String,
-        /// dowham: the environment id.
-        #[arg(long, default_value = "MiniGrid-MultiRoom-N7-S4-v0")]
-        env: String,
-        /// dowham: the methods, comma-separated.
-        #[arg(long, default_value = "dowham,count,rnd,ride,amigo,none")]
-        methods: String,
-        /// dowham: frames per run (default: the scale's; smoke 40000, paper the reference
-        /// budget of the environment).
-        #[arg(long)]
-        frames: Option<u64>,
-        /// dowham: train without the extrinsic reward (thesis 3.6.2).
-        #[arg(long)]
-        rewardless: bool,
-        /// dowham: override a config value of every run, e.g. --set network.width=256.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-        /// smoke (minutes) or paper (the authors' budget).
-        #[arg(long, default_value = "smoke")]
-        scale: String,
-        /// Seeds 0..N per method.
-        #[arg(long, default_value_t = 2)]
-        seeds: u64,
-        /// Output directory.
-        #[arg(long, default_value = "runs/repro")]
-        out: PathBuf,
-        /// Runs trained at the same time.
-        #[arg(long, default_value_t = 1)]
-        jobs: usize,
+        #[command(subcommand)]
+        experiment: Experiment,
     },
     /// Analyse training runs.
     Analyse {
@@ -148,6 +118,60 @@ enum Command {
     Bench {
         #[command(subcommand)]
         what: BenchWhat,
+    },
+}
+
+/// The options every experiment takes.
+#[derive(clap::Args)]
+struct ReproCommon {
+    /// smoke (minutes: the presets' [scale.smoke] tables) or paper (the authors' budget).
+    #[arg(long, default_value = "smoke")]
+    scale: String,
+    /// Seeds 0..N per method.
+    #[arg(long, default_value_t = 2)]
+    seeds: u64,
+    /// Output directory.
+    #[arg(long, default_value = "runs/repro")]
+    out: PathBuf,
+    /// Runs trained at the same time.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+}
+
+#[derive(Subcommand)]
+enum Experiment {
+    /// DQN vs DQN-F on ForbiddenRooms (thesis Fig. 2.8 and 2.10).
+    DqnFGrid {
+        #[command(flatten)]
+        common: ReproCommon,
+    },
+    /// DQN vs DQN-F on a generated text game (thesis Fig. 2.9).
+    DqnFText {
+        #[command(flatten)]
+        common: ReproCommon,
+    },
+    /// IMPALA with each intrinsic reward on one environment (thesis Fig. 3.7); runs resume
+    /// from their checkpoints when the command is run again.
+    Dowham {
+        #[command(flatten)]
+        common: ReproCommon,
+        /// The environment id.
+        #[arg(long, default_value = "MiniGrid-MultiRoom-N7-S4-v0")]
+        env: String,
+        /// The methods, comma-separated.
+        #[arg(long, default_value = "dowham,count,rnd,ride,amigo,none")]
+        methods: String,
+        /// Frames per run (default: the scale's; smoke 40000, paper the reference budget of
+        /// the environment: MultiRoom-N7-S4 10M, N12-S10 30M, KeyCorridorS3R3 20M, S4R3 30M,
+        /// ObstructedMaze-2Dlh 40M, others 10M).
+        #[arg(long)]
+        frames: Option<u64>,
+        /// Train without the extrinsic reward (thesis 3.6.2).
+        #[arg(long)]
+        rewardless: bool,
+        /// Override a config value of every run, e.g. --set network.width=256.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
 }
 
@@ -164,6 +188,47 @@ enum Suite {
         /// Folders, `X.game.json` or `X.trace.jsonl` files.
         files: Vec<PathBuf>,
     },
+}
+
+/// The experiment a `repro` subcommand asks for.
+fn experiment_of(e: Experiment, command: String) -> commands::repro::Request {
+    use agir_lab::experiments::dqn_f::{DqnF, Setting};
+    let dqn_f = |setting, c: ReproCommon| {
+        let exp = DqnF {
+            setting,
+            scale: c.scale,
+            seeds: c.seeds,
+            out: c.out,
+            command: command.clone(),
+        };
+        commands::repro::Request::DqnF(exp, c.jobs)
+    };
+    match e {
+        Experiment::DqnFGrid { common } => dqn_f(Setting::Grid, common),
+        Experiment::DqnFText { common } => dqn_f(Setting::Text, common),
+        Experiment::Dowham {
+            common,
+            env,
+            methods,
+            frames,
+            rewardless,
+            sets,
+        } => commands::repro::Request::Dowham {
+            methods,
+            jobs: common.jobs,
+            exp: agir_lab::experiments::dowham::Dowham {
+                env,
+                methods: Vec::new(),
+                scale: common.scale,
+                seeds: common.seeds,
+                frames,
+                rewardless,
+                sets,
+                out: common.out,
+                command: command.clone(),
+            },
+        },
+    }
 }
 
 #[derive(Subcommand)]
@@ -318,51 +383,10 @@ fn main() -> ExitCode {
             resume,
         } => commands::train::train_cmd(&preset, seed, &sets, out, resume),
         Command::Eval { run, episodes } => commands::train::eval_cmd(&run, episodes),
-        Command::Repro {
-            experiment,
-            scale,
-            seeds,
-            out,
-            jobs,
-            env,
-            methods,
-            frames,
-            rewardless,
-            sets,
-        } => match experiment.as_str() {
-            "dowham" => commands::repro_dowham::parse_methods(&methods).and_then(|methods| {
-                commands::repro_dowham::run(&commands::repro_dowham::Request {
-                    env: &env,
-                    methods,
-                    scale: &scale,
-                    seeds,
-                    frames,
-                    rewardless,
-                    sets: &sets,
-                    out: &out,
-                    jobs,
-                    command: std::env::args().collect::<Vec<_>>().join(" "),
-                })
-            }),
-            name @ ("dqn-f-grid" | "dqn-f-text") => {
-                if frames.is_some() || rewardless || !sets.is_empty() {
-                    return fail(anyhow::anyhow!(
-                        "--frames, --rewardless and --set belong to `agir repro dowham`; \
-                         {name} takes --scale, --seeds, --out and --jobs"
-                    ));
-                }
-                let command = std::env::args().collect::<Vec<_>>().join(" ");
-                let exp = if name == "dqn-f-grid" {
-                    &commands::repro::DQN_F_GRID
-                } else {
-                    &commands::repro::DQN_F_TEXT
-                };
-                commands::repro::run(exp, &scale, seeds, &out, jobs, command)
-            }
-            other => Err(anyhow::anyhow!(
-                "unknown experiment `{other}`; available: dqn-f-grid, dqn-f-text, dowham"
-            )),
-        },
+        Command::Repro { experiment } => {
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            commands::repro::run(experiment_of(experiment, command))
+        }
         Command::Analyse {
             what: AnalyseWhat::Exploration { runs, out },
         } => commands::analyse::exploration(&runs, &out),

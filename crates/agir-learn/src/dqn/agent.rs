@@ -245,10 +245,10 @@ impl DqnAgent {
         serde_json::to_writer(&mut gz, &self.buffer).map_err(|e| e.to_string())?;
         gz.flush().map_err(|e| e.to_string())?;
         let bytes = gz.finish().map_err(|e| e.to_string())?;
-        crate::summary::write_atomic(dir.join("replay.json.gz"), &bytes)
+        crate::atomic::write_atomic(dir.join("replay.json.gz"), &bytes)
             .map_err(|e| e.to_string())?;
         let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
-        crate::summary::write_atomic(dir.join("agent.json"), state.to_string().as_bytes())
+        crate::atomic::write_atomic(dir.join("agent.json"), state.to_string().as_bytes())
             .map_err(|e| e.to_string())
     }
 

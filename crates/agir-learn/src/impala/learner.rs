@@ -256,7 +256,7 @@ impl Learner {
             m.save(dir)?;
         }
         let json = serde_json::json!({"steps": self.steps, "frames": self.frames});
-        crate::summary::write_atomic(dir.join("learner.json"), json.to_string().as_bytes())
+        crate::atomic::write_atomic(dir.join("learner.json"), json.to_string().as_bytes())
             .map_err(|e| e.to_string())
     }
 

@@ -253,7 +253,7 @@ where
     }
     if let Some(d) = opts.run_dir {
         std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
-        crate::summary::write_atomic(d.join("config.toml"), cfg.to_toml().as_bytes())
+        crate::atomic::write_atomic(d.join("config.toml"), cfg.to_toml().as_bytes())
             .map_err(|e| e.to_string())?;
     }
     let mut metrics = match opts.run_dir {

@@ -6,9 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use agir_lab::plot::{self, BarGroup, Colour, Heatmap, Panel};
+use agir_learn::atomic::write_atomic;
 use agir_learn::impala::Exploration;
-use agir_learn::plot::{self, BarGroup, Colour, Heatmap, Panel};
-use agir_learn::summary::write_atomic;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 
@@ -40,7 +40,11 @@ struct RunLine {
 
 /// A run's label: its method and seed.
 fn label(e: &Exploration) -> String {
-    format!("{} seed {}", super::repro_dowham::label(&e.method), e.seed)
+    format!(
+        "{} seed {}",
+        agir_lab::experiments::dowham::label(&e.method),
+        e.seed
+    )
 }
 
 /// Expands run arguments: a run directory (holding `exploration.json`) stands for itself; any
@@ -265,7 +269,11 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> 
             .map_err(|e| anyhow::anyhow!(e))?;
         let beta = f64::from(cfg.intrinsic.coef());
         curves.push((
-            format!("{} seed {}", super::repro_dowham::label(name), cfg.seed),
+            format!(
+                "{} seed {}",
+                agir_lab::experiments::dowham::label(name),
+                cfg.seed
+            ),
             bonus
                 .iter()
                 .map(|&b| beta * f64::from(b))

@@ -10,7 +10,6 @@ pub mod play;
 pub mod play_text;
 pub mod render;
 pub mod repro;
-pub mod repro_dowham;
 pub mod train;
 
 use agir_grid::GridEnv;

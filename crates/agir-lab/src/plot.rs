@@ -4,7 +4,7 @@
 //! heatmaps of state visitation (Fig. 3.8).
 //!
 //! Each figure function writes the format its path's extension names (`.png` or `.svg`), through
-//! [`crate::summary::write_atomic`]. Text is drawn with DejaVu Sans, bundled in the crate
+//! [`agir_learn::atomic::write_atomic`]. Text is drawn with DejaVu Sans, bundled in the crate
 //! (`assets/DejaVuSans.ttf`), so rendering never looks for system fonts.
 //!
 //! Curves over seeds are first put on a common x grid: each seed logs at its own steps, so
@@ -22,7 +22,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
-use crate::summary::{mean_std, write_atomic};
+use agir_learn::atomic::write_atomic;
+
+use crate::summary::mean_std;
 
 /// The bundled font (DejaVu Sans 2.37; licence in `assets/LICENSE-DejaVu.txt`).
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");

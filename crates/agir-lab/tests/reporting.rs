@@ -9,15 +9,14 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use agir_learn::metrics::{read_metrics, MetricsError, MetricsWriter, METRICS_FILE};
-use agir_learn::plot::{
+use agir_lab::plot::{
     self, linspace, mean_std_over_seeds, mean_std_over_seeds_with, resample, rolling_mean,
     BarGroup, Colour, Heatmap, Interpolation, Panel, PlotError, Series,
 };
+use agir_lab::summary::{is_lower_snake_case, mean_std, MetricSummary, Summary, SummaryError};
+use agir_learn::atomic::write_atomic;
+use agir_learn::metrics::{read_metrics, MetricsError, MetricsWriter, METRICS_FILE};
 use agir_learn::progress::{Progress, ProgressMode};
-use agir_learn::summary::{
-    is_lower_snake_case, mean_std, write_atomic, MetricSummary, Summary, SummaryError,
-};
 
 const COLUMNS: &[&str] = &[
     "global_step",

@@ -1,0 +1,116 @@
+//! The experiments of `agir repro`: each a set of runs (methods x seeds), built from presets at a
+//! scale, trained (several at once with `--jobs`), then summarised into `OUT/summary.json`
+//! (MISSION.md's shared shape) and drawn as the thesis' figures.
+//!
+//! An experiment is one [`Experiment`] implementation in a file of its own: [`dqn_f`] (thesis
+//! Fig. 2.8-2.10, on the grid and on text) and [`dowham`] (Fig. 3.7). [`run`] is the scheduler
+//! they share.
+
+pub mod dowham;
+pub mod dqn_f;
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use crate::error::LabError;
+
+/// One run of an experiment.
+#[derive(Clone, Debug)]
+pub struct RunSpec<C> {
+    /// Index of the method, in the experiment's method order.
+    pub method: usize,
+    /// The run seed.
+    pub seed: u64,
+    /// The run's resolved config.
+    pub config: C,
+    /// Its run directory (`OUT/METHOD/seedS`).
+    pub dir: PathBuf,
+}
+
+/// An experiment of `agir repro`.
+pub trait Experiment: Sync {
+    /// A run's config.
+    type Config: Send + Sync;
+    /// What a finished run hands to the report.
+    type Outcome: Send;
+
+    /// Every run, built and checked before any trains (so a bad option fails at once).
+    fn runs(&self) -> Result<Vec<RunSpec<Self::Config>>, LabError>;
+
+    /// Trains (or resumes) one run into its directory.
+    fn train(&self, run: &RunSpec<Self::Config>) -> Result<Self::Outcome, LabError>;
+
+    /// The method key of a run, for messages.
+    fn method_key(&self, method: usize) -> String;
+
+    /// Writes the summary and the figures from every finished run (in run order) and returns
+    /// the lines to print.
+    fn report(
+        &self,
+        runs: Vec<(RunSpec<Self::Config>, Self::Outcome)>,
+    ) -> Result<Vec<String>, LabError>;
+}
+
+/// A finished run: its index in run order, its spec and its outcome.
+type Finished<X> = (
+    usize,
+    RunSpec<<X as Experiment>::Config>,
+    <X as Experiment>::Outcome,
+);
+
+/// Trains every run of `exp`, `jobs` at a time, then writes its report. Runs that fail are
+/// all reported together, after the others have finished.
+pub fn run<X: Experiment>(exp: &X, jobs: usize) -> Result<Vec<String>, LabError> {
+    if jobs == 0 {
+        return Err(LabError::Config(
+            "--jobs must be at least 1 (runs trained at the same time)".into(),
+        ));
+    }
+    let specs = exp.runs()?;
+    let n = specs.len();
+    let queue = Mutex::new(specs.into_iter().enumerate());
+    let done: Mutex<Vec<Finished<X>>> = Mutex::new(Vec::new());
+    let errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.min(n.max(1)) {
+            s.spawn(|| loop {
+                let next = queue.lock().map(|mut q| q.next()).ok().flatten();
+                let Some((i, spec)) = next else {
+                    return;
+                };
+                match exp.train(&spec) {
+                    Ok(o) => done
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .push((i, spec, o)),
+                    Err(e) => errors
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .push(format!(
+                            "{} seed {}: {e}",
+                            exp.method_key(spec.method),
+                            spec.seed
+                        )),
+                }
+            });
+        }
+    });
+    let errors = errors.into_inner().unwrap_or_else(|e| e.into_inner());
+    if !errors.is_empty() {
+        return Err(LabError::Run(format!(
+            "runs failed:\n{}",
+            errors.join("\n")
+        )));
+    }
+    let mut done = done.into_inner().unwrap_or_else(|e| e.into_inner());
+    done.sort_by_key(|d| d.0);
+    exp.report(done.into_iter().map(|(_, s, o)| (s, o)).collect())
+}
+
+/// Checks a seed count and returns the seeds `0..n`.
+pub fn seeds(n: u64) -> Result<Vec<u64>, LabError> {
+    if n == 0 {
+        return Err(LabError::Config("--seeds must be at least 1".into()));
+    }
+    Ok((0..n).collect())
+}
