@@ -173,7 +173,7 @@ impl InitialState {
         if self.agent_dir > 3 {
             return bad(format!("agent_dir must be 0..=3, got {}", self.agent_dir));
         }
-        if self.agent_view_size < 3 || self.agent_view_size % 2 == 0 {
+        if self.agent_view_size < 3 || self.agent_view_size.is_multiple_of(2) {
             return bad(format!(
                 "agent_view_size must be odd and >= 3, got {}",
                 self.agent_view_size

@@ -204,6 +204,7 @@ pub fn train(
     resume: bool,
 ) -> Result<Report, LabError> {
     cfg.check()?;
+    let _lock = run_dir::DirLock::acquire(dir)?;
     let same = |saved: &str| RunConfig::from_toml(saved).map(|s| &s == cfg);
     let report = match cfg {
         RunConfig::Dqn(c) => {
@@ -302,6 +303,7 @@ pub fn train_dqn_run(
 ) -> Result<dqn::TrainOutcome, LabError> {
     let run = RunConfig::Dqn(cfg.clone());
     run.check()?;
+    let _lock = run_dir::DirLock::acquire(dir)?;
     let same = |saved: &str| RunConfig::from_toml(saved).map(|s| s == run);
     let start = run_dir::prepare(dir, &cfg.to_toml(), resume, same, "loop.json")?;
     train_dqn(cfg, dir, progress, start)
@@ -440,6 +442,7 @@ fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<R
     let view = probe.observation_space().shape[0];
     let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
     let mut learner = Learner::new(cfg, view, actions).map_err(LabError::Config)?;
+    agir_learn::checkpoint::verify_dir(checkpoint).map_err(LabError::RunDir)?;
     learner.load(checkpoint).map_err(LabError::Run)?;
     let net = learner.policy();
     // Episodes numbered far above any training episode, on their own sampling stream.
@@ -524,6 +527,17 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("actor"), "{e}");
+    }
+
+    #[test]
+    fn a_locked_run_directory_is_refused_before_any_file_is_written() {
+        let dir = std::env::temp_dir().join(format!("agir-locked-run-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let _held = run_dir::DirLock::acquire(&dir).unwrap();
+        let cfg = RunConfig::Dqn(DqnConfig::default());
+        let e = train(&cfg, &dir, ProgressMode::Hidden, false).unwrap_err();
+        assert!(e.to_string().contains("is being written by process"), "{e}");
+        assert!(!dir.join("config.toml").exists() && !dir.join("metrics.csv").exists());
     }
 
     #[test]

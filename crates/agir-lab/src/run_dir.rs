@@ -1,7 +1,10 @@
 //! Run directories: a new run refuses a directory that already holds one, a resumed run must
-//! have been started with the same config; result files are written atomically.
+//! have been started with the same config, a directory has one writer at a time
+//! ([`DirLock`]); result files are written atomically.
 
-use std::path::Path;
+use std::fs::{File, OpenOptions, TryLockError};
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
 
 use crate::error::LabError;
 
@@ -71,4 +74,81 @@ pub fn prepare(
     std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
     write_atomic(&saved_path, config.as_bytes())?;
     Ok(Start::Fresh)
+}
+
+/// The name of the lock file of a run or experiment directory.
+pub const LOCK_FILE: &str = ".agir.lock";
+
+/// An advisory lock on a run or experiment directory, held by the process writing it: a second
+/// writer is refused with the holder's pid before it touches any of the directory's files. The
+/// lock goes with the process (the operating system releases it when the process ends, even by
+/// a crash or SIGKILL), so a stale lock file never blocks anyone.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Locks `dir` (created if needed) or says who holds it.
+    pub fn acquire(dir: &Path) -> Result<DirLock, LabError> {
+        std::fs::create_dir_all(dir).map_err(|e| LabError::io(dir, e))?;
+        let path = dir.join(LOCK_FILE);
+        let mut file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| LabError::io(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => {
+                let pid = std::process::id().to_string();
+                file.set_len(0)
+                    .and_then(|()| file.rewind())
+                    .and_then(|()| file.write_all(pid.as_bytes()))
+                    .map_err(|e| LabError::io(&path, e))?;
+                Ok(DirLock { _file: file, path })
+            }
+            Err(TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                let holder = match holder.trim() {
+                    "" => "another process".to_string(),
+                    pid => format!("process {pid}"),
+                };
+                Err(LabError::RunDir(format!(
+                    "{} is being written by {holder} (lock {}): wait for it to finish, or give \
+                     another --out",
+                    dir.display(),
+                    path.display()
+                )))
+            }
+            Err(TryLockError::Error(e)) => Err(LabError::io(&path, e)),
+        }
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_writer_is_refused_with_the_holders_pid_until_the_first_ends() {
+        let dir = std::env::temp_dir().join(format!("agir-lock-{}", std::process::id()));
+        let first = DirLock::acquire(&dir).unwrap();
+        let e = DirLock::acquire(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("process {}", std::process::id())) && e.contains("--out"),
+            "{e}"
+        );
+        drop(first);
+        let again = DirLock::acquire(&dir).unwrap();
+        assert!(again.path().ends_with(LOCK_FILE));
+    }
 }

@@ -53,6 +53,7 @@ pub fn write_dir_atomic<S: serde::Serialize>(
     let _ = std::fs::remove_dir_all(&tmp);
     fill(&tmp)?;
     write_json(&tmp.join("loop.json"), loop_state)?;
+    write_json(&tmp.join(CHECKSUMS), &checksums(&tmp)?)?;
     let _ = std::fs::remove_dir_all(&old);
     if dir.exists() {
         std::fs::rename(dir, &old).map_err(|e| format!("cannot move {}: {e}", dir.display()))?;
@@ -60,4 +61,94 @@ pub fn write_dir_atomic<S: serde::Serialize>(
     std::fs::rename(&tmp, dir).map_err(|e| format!("cannot move {}: {e}", tmp.display()))?;
     let _ = std::fs::remove_dir_all(&old);
     Ok(())
+}
+
+/// The manifest of a checkpoint directory: the CRC-32C of every file in it.
+pub const CHECKSUMS: &str = "checksums.json";
+
+/// The CRC-32C of every file of `dir` but the manifest, by file name.
+fn checksums(dir: &Path) -> Result<std::collections::BTreeMap<String, u32>, String> {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("cannot list {}: {e}", dir.display()))?;
+    let mut sums = std::collections::BTreeMap::new();
+    for entry in entries {
+        let path = entry
+            .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
+            .path();
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default();
+        if name == CHECKSUMS || !path.is_file() {
+            continue;
+        }
+        let bytes =
+            std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        sums.insert(name.to_string(), crc32c::crc32c(&bytes));
+    }
+    Ok(sums)
+}
+
+/// Checks every file of a checkpoint directory against its manifest, so that a corrupt or
+/// truncated file is reported instead of loaded. Checkpoints written before manifests existed
+/// have none and are accepted as they are.
+pub fn verify_dir(dir: &Path) -> Result<(), String> {
+    let manifest = dir.join(CHECKSUMS);
+    if !manifest.exists() {
+        return Ok(());
+    }
+    let want: std::collections::BTreeMap<String, u32> = read_json(&manifest)?;
+    let got = checksums(dir)?;
+    for (name, sum) in &want {
+        match got.get(name) {
+            Some(s) if s == sum => {}
+            Some(_) => {
+                return Err(format!(
+                    "the checkpoint file {} is corrupt (its checksum differs from {}): \
+                     remove {} to restart the run from the beginning",
+                    dir.join(name).display(),
+                    manifest.display(),
+                    dir.display()
+                ))
+            }
+            None => {
+                return Err(format!(
+                    "the checkpoint {} lacks {name}, which its manifest lists: remove it to \
+                     restart the run from the beginning",
+                    dir.display()
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flipped_bit_in_a_checkpoint_file_is_caught() {
+        let dir = std::env::temp_dir()
+            .join(format!("agir-ckpt-{}", std::process::id()))
+            .join("checkpoint");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
+        write_dir_atomic(&dir, &serde_json::json!({"frame": 3}), |tmp| {
+            std::fs::create_dir_all(tmp).map_err(|e| e.to_string())?;
+            std::fs::write(tmp.join("q.safetensors"), [7u8; 64]).map_err(|e| e.to_string())
+        })
+        .unwrap();
+        verify_dir(&dir).unwrap();
+        let path = dir.join("q.safetensors");
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes[10] ^= 0x10;
+        std::fs::write(&path, &bytes).unwrap();
+        let e = verify_dir(&dir).unwrap_err();
+        assert!(e.contains("q.safetensors") && e.contains("corrupt"), "{e}");
+        std::fs::remove_file(&path).unwrap();
+        assert!(verify_dir(&dir)
+            .unwrap_err()
+            .contains("lacks q.safetensors"));
+    }
 }

@@ -66,7 +66,7 @@ impl Log {
                 reward: (e % 3) as f32 + t as f32 * 0.25,
                 terminated: last && end == End::Terminated,
                 truncated: last && end == End::Truncated,
-                rejected: (e + t) % 3 == 0,
+                rejected: (e + t).is_multiple_of(3),
             };
             buf.push(
                 step.action,

@@ -438,6 +438,16 @@ fn repro_dowham_runs_resumes_and_feeds_the_exploration_analyses() {
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("holds a different run"), "{err}");
 
+    // An analysis never writes into a run or an experiment directory.
+    let run = out.join("dowham").join("seed0");
+    let record = std::fs::read(run.join("exploration.json")).unwrap();
+    for into in [&run, &out] {
+        let o2 = agir(&["analyse", "exploration", o, "--out", into.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o2.stderr);
+        assert!(err.contains("holds a run or an experiment"), "{err}");
+    }
+    assert_eq!(std::fs::read(run.join("exploration.json")).unwrap(), record);
+
     let analysis = tmp("repro-dowham-analysis");
     let a = analysis.to_str().unwrap();
     let ex = agir(&["analyse", "exploration", o, "--out", a]);

@@ -97,7 +97,7 @@ impl GridEnv {
 
     /// Sets the side of the egocentric view (odd, at least 3; MiniGrid's default is 7).
     pub fn with_view_size(mut self, view_size: usize) -> Result<GridEnv, SpaceError> {
-        if view_size < 3 || view_size % 2 == 0 {
+        if view_size < 3 || view_size.is_multiple_of(2) {
             return Err(SpaceError::Invalid(format!(
                 "the view size must be odd and at least 3, got {view_size}"
             )));

@@ -262,6 +262,10 @@ impl Experiment for Dowham {
         read_run(&run.dir)
     }
 
+    fn out(&self) -> &Path {
+        &self.out
+    }
+
     fn method_key(&self, method: usize) -> String {
         self.methods[method].clone()
     }

@@ -106,6 +106,10 @@ impl Experiment for DqnF {
         Ok(o)
     }
 
+    fn out(&self) -> &Path {
+        &self.out
+    }
+
     fn method_key(&self, method: usize) -> String {
         METHODS[method].0.to_string()
     }

@@ -40,6 +40,9 @@ pub trait Experiment: Sync {
     /// Trains (or resumes) one run into its directory.
     fn train(&self, run: &RunSpec<Self::Config>) -> Result<Self::Outcome, LabError>;
 
+    /// The output directory (locked while the experiment runs).
+    fn out(&self) -> &std::path::Path;
+
     /// The method key of a run, for messages.
     fn method_key(&self, method: usize) -> String;
 
@@ -66,6 +69,7 @@ pub fn run<X: Experiment>(exp: &X, jobs: usize) -> Result<Vec<String>, LabError>
             "--jobs must be at least 1 (runs trained at the same time)".into(),
         ));
     }
+    let _lock = crate::run_dir::DirLock::acquire(exp.out())?;
     let specs = exp.runs()?;
     let n = specs.len();
     let queue = Mutex::new(specs.into_iter().enumerate());

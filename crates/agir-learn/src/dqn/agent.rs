@@ -452,7 +452,7 @@ impl DqnAgent {
         let lr = self.cfg.lr_at(self.grad_steps);
         self.q = self.q_optim.step(lr, self.q.clone(), grads);
         self.grad_steps += 1;
-        if self.grad_steps % self.cfg.target_update == 0 {
+        if self.grad_steps.is_multiple_of(self.cfg.target_update) {
             self.target = self.q.valid();
         }
         Some(stats)

@@ -187,6 +187,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
     let checkpoint_dir = run_dir.map(|d| d.join("checkpoint"));
     let resumed: Option<LoopState> = match (&checkpoint_dir, opts.resume) {
         (Some(c), true) if c.join("loop.json").exists() => {
+            crate::checkpoint::verify_dir(c)?;
             agent.load_checkpoint(c)?;
             let text = std::fs::read_to_string(c.join("loop.json")).map_err(|e| e.to_string())?;
             Some(serde_json::from_str(&text).map_err(|e| format!("corrupt checkpoint: {e}"))?)

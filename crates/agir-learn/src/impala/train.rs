@@ -246,6 +246,7 @@ where
     let mut state = LoopState::default();
     if let (Some(c), true) = (&checkpoint, opts.resume) {
         if c.join("loop.json").exists() {
+            crate::checkpoint::verify_dir(c)?;
             learner.load(c)?;
             state = crate::checkpoint::read_json(&c.join("loop.json"))?;
             state.resumes += 1;

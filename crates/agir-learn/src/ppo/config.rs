@@ -105,7 +105,7 @@ impl PpoConfig {
             "num_envs and num_steps must be > 0",
         )?;
         check(
-            self.num_minibatches > 0 && self.num_envs % self.num_minibatches == 0,
+            self.num_minibatches > 0 && self.num_envs.is_multiple_of(self.num_minibatches),
             "num_minibatches must divide num_envs (minibatches hold whole unrolls)",
         )?;
         check(self.update_epochs > 0, "update_epochs must be > 0")?;

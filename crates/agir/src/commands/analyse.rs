@@ -49,6 +49,23 @@ fn label(e: &Exploration) -> String {
 
 /// Expands run arguments: a run directory (holding `exploration.json`) stands for itself; any
 /// other directory for the run directories below it (an `agir repro dowham` output).
+/// The files that make a directory a run or an experiment: an analysis written there would
+/// replace a run's own `exploration.json`, or mix figures with an experiment's.
+const RUN_FILES: [&str; 3] = ["config.toml", "metrics.csv", "summary.json"];
+
+/// Refuses an `--out` that is a run or experiment directory.
+fn refuse_run_dir(out: &Path) -> Result<()> {
+    if let Some(f) = RUN_FILES.iter().find(|f| out.join(f).exists()) {
+        bail!(
+            "--out {} holds a run or an experiment ({f}): the analysis would write over its \
+             files; give a directory of its own, e.g. --out {}",
+            out.display(),
+            out.join("analysis").display()
+        );
+    }
+    Ok(())
+}
+
 fn expand(runs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) {
         if dir.join("exploration.json").is_file() {
@@ -97,6 +114,7 @@ pub fn exploration(runs: &[PathBuf], out: &Path) -> Result<ExitCode> {
     if runs.is_empty() {
         bail!("give at least one run directory: agir analyse exploration RUN... --out DIR");
     }
+    refuse_run_dir(out)?;
     let dirs = expand(runs)?;
     let records = dirs
         .iter()
@@ -214,6 +232,7 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<ExitCode> 
     if runs.is_empty() {
         bail!("give at least one run directory: agir analyse forced-path RUN... --out DIR");
     }
+    refuse_run_dir(out)?;
     let mut curves = Vec::new();
     let mut env_id: Option<String> = None;
     let mut script: Vec<(u32, bool)> = Vec::new();
