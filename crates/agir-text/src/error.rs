@@ -64,6 +64,26 @@ pub enum GameError {
         /// What is wrong.
         why: String,
     },
+    /// A `desc` nests `[if]` substitutions deeper than the engine follows.
+    #[error("entity `{id}`: its desc nests `[if]`s more than {max} deep (tw-make nests at most two; flatten the text)")]
+    TextTooDeep {
+        /// The entity.
+        id: String,
+        /// The deepest nesting supported.
+        max: usize,
+    },
+    /// The `world` facts do not put the player in exactly one room.
+    #[error("the game has no `at(P, r)` fact for the player{}: a game's `world` needs exactly one `at(P, ROOM)` fact, ROOM an entity of type `r` in `infos` (tw-make writes one; check that the file is a whole tw-make game JSON)", found_at(.found))]
+    NoPlayerRoom {
+        /// The player's `at` facts that were there (none, or ones naming a non-room).
+        found: Vec<String>,
+    },
+    /// The `world` facts put the player in several places at once.
+    #[error("the game puts the player in {} places at once ({}): a game's `world` needs exactly one `at(P, ROOM)` fact, ROOM an entity of type `r`", .facts.len(), .facts.join(", "))]
+    PlayerInSeveralPlaces {
+        /// The player's `at` facts.
+        facts: Vec<String>,
+    },
     /// A feature of the game this engine does not implement.
     #[error("unsupported game: {0}")]
     Unsupported(String),
@@ -75,4 +95,13 @@ pub enum GameError {
         /// The substitution.
         tag: String,
     },
+}
+
+/// ` (it has only at(P, c_0), not in a room)` for [`GameError::NoPlayerRoom`], or nothing.
+fn found_at(found: &[String]) -> String {
+    if found.is_empty() {
+        String::new()
+    } else {
+        format!(" (it has only {}, not in a room)", found.join(", "))
+    }
 }

@@ -166,6 +166,9 @@ pub(crate) fn role(name: &str) -> usize {
     ROLES.iter().position(|r| *r == name).expect("known role")
 }
 
+/// The largest sum of the quests' rewards (in absolute value) a game may have.
+pub const MAX_TOTAL_REWARD: i64 = i32::MAX as i64;
+
 /// Inform 7 (6M62) compiles to a Z-machine whose dictionary words keep 9 characters.
 pub(crate) const DICT_LEN: usize = 9;
 
@@ -291,6 +294,7 @@ impl Game {
             .iter()
             .map(|f| fact(f, "`world`"))
             .collect::<Result<Vec<_>, _>>()?;
+        check_player_room(&world, player, &entities)?;
         // Rules.
         let rules: Vec<Rule> = match &raw.KB {
             Some(kb) => {
@@ -394,6 +398,19 @@ impl Game {
                 actions,
                 reward: q.reward,
             });
+        }
+        // Scores are sums of rewards: bounding the rewards keeps every score, and the change
+        // between any two scores, far from overflowing.
+        let total = raw
+            .quests
+            .iter()
+            .try_fold(0u64, |sum, q| sum.checked_add(q.reward.unsigned_abs()))
+            .filter(|t| *t <= MAX_TOTAL_REWARD as u64);
+        if total.is_none() {
+            return Err(GameError::Unsupported(format!(
+                "quest rewards that add up to more than {MAX_TOTAL_REWARD} in absolute value \
+                 (tw-make gives 1 per quest; give each quest a small `reward`)"
+            )));
         }
         let n = entities.len();
         Ok(Game {
@@ -586,6 +603,32 @@ impl Game {
         }
         s.push(')');
         s
+    }
+}
+
+/// Checks that `world` puts the player in exactly one room: every text the session prints
+/// starts from the player's room, and a game without one cannot be played.
+fn check_player_room(
+    world: &[Fact],
+    player: EntityId,
+    entities: &[Entity],
+) -> Result<(), GameError> {
+    let mut player_at: Vec<Fact> = world
+        .iter()
+        .copied()
+        .filter(|f| f.pred() == Pred::At && f.arg(0) == player)
+        .collect();
+    player_at.sort_unstable();
+    player_at.dedup();
+    let show = |f: &Fact| format!("at(P, {})", entities[f.arg(1) as usize].id);
+    match player_at.as_slice() {
+        [f] if entities[f.arg(1) as usize].ty == Ty::R => Ok(()),
+        [] | [_] => Err(GameError::NoPlayerRoom {
+            found: player_at.iter().map(show).collect(),
+        }),
+        _ => Err(GameError::PlayerInSeveralPlaces {
+            facts: player_at.iter().map(show).collect(),
+        }),
     }
 }
 

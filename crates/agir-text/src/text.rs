@@ -91,6 +91,9 @@ fn parse_cond(s: &str, this: EntityId, id_of: &dyn Fn(&str) -> Option<EntityId>)
     None
 }
 
+/// The deepest nesting of `[if]`s a text may have.
+pub const MAX_IF_DEPTH: usize = 32;
+
 /// Parses Inform text with substitutions. `id_of` resolves entity ids (`c_0`).
 pub fn parse_text(
     text: &str,
@@ -129,6 +132,14 @@ pub fn parse_text(
         let tag = rest[open + 1..close].trim();
         rest = &rest[close + 1..];
         if let Some(c) = tag.strip_prefix("if ") {
+            // Parsed text is rendered, cloned and dropped recursively: a bound on the nesting
+            // keeps a hostile desc from overflowing the stack (tw-make nests two deep).
+            if stack.len() >= MAX_IF_DEPTH {
+                return Err(GameError::TextTooDeep {
+                    id: owner.to_string(),
+                    max: MAX_IF_DEPTH,
+                });
+            }
             let cond = parse_cond(c.trim(), this, id_of).ok_or_else(|| bad(tag))?;
             stack.push(Open {
                 branches: Vec::new(),

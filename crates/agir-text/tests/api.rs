@@ -94,6 +94,97 @@ fn bad_games_are_refused_with_the_reason() {
     assert!(e.contains("cannot read /nonexistent/game.json"), "{e}");
 }
 
+/// G1 with its JSON edited by `f`.
+fn g1_with(f: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(G1).unwrap();
+    f(&mut v);
+    v.to_string()
+}
+
+#[test]
+fn a_game_must_put_the_player_in_one_room() {
+    // No facts at all: the session would have no room to describe (this used to panic in reset).
+    let e = Game::from_json_str(&g1_with(|v| v["world"] = serde_json::json!([]))).unwrap_err();
+    assert!(matches!(e, GameError::NoPlayerRoom { .. }), "{e}");
+    let e = e.to_string();
+    assert!(
+        e.contains("no `at(P, r)` fact") && e.contains("exactly one"),
+        "{e}"
+    );
+
+    // The player's fact removed, the others kept.
+    let no_player = g1_with(|v| {
+        let world = v["world"].as_array_mut().unwrap();
+        world.retain(|f| !(f["name"] == "at" && f["arguments"][0]["name"] == "P"));
+    });
+    let e = Game::from_json_str(&no_player).unwrap_err();
+    assert!(matches!(e, GameError::NoPlayerRoom { .. }), "{e}");
+
+    // The player in a container, and in two rooms.
+    let moved = |to: &'static str| {
+        move |v: &mut serde_json::Value| {
+            for f in v["world"].as_array_mut().unwrap() {
+                if f["name"] == "at" && f["arguments"][0]["name"] == "P" {
+                    f["arguments"][1]["name"] = to.into();
+                }
+            }
+        }
+    };
+    let e = Game::from_json_str(&g1_with(moved("c_0")))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("it has only at(P, c_0), not in a room"), "{e}");
+    let two = g1_with(|v| {
+        let world = v["world"].as_array_mut().unwrap();
+        let mut f = world
+            .iter()
+            .find(|f| f["name"] == "at" && f["arguments"][0]["name"] == "P")
+            .unwrap()
+            .clone();
+        f["arguments"][1]["name"] = if f["arguments"][1]["name"] == "r_0" {
+            "r_2".into()
+        } else {
+            "r_0".into()
+        };
+        world.push(f);
+    });
+    let e = Game::from_json_str(&two).unwrap_err();
+    assert!(
+        matches!(e, GameError::PlayerInSeveralPlaces { ref facts } if facts.len() == 2),
+        "{e}"
+    );
+}
+
+#[test]
+fn rewards_that_would_overflow_the_score_are_refused() {
+    // Two quests worth i64::MAX each: the score would overflow when both are done.
+    let huge = g1_with(|v| {
+        v["quests"][0]["reward"] = i64::MAX.into();
+        let q = v["quests"][0].clone();
+        v["quests"].as_array_mut().unwrap().push(q);
+    });
+    let e = Game::from_json_str(&huge).unwrap_err().to_string();
+    assert!(e.contains("rewards") && e.contains("small `reward`"), "{e}");
+    let fine = g1_with(|v| v["quests"][0]["reward"] = (-5).into());
+    assert_eq!(Game::from_json_str(&fine).unwrap().max_score(), -5);
+}
+
+#[test]
+fn deeply_nested_texts_are_refused_not_a_stack_overflow() {
+    let n = 100_000;
+    let deep = "[if c_0 is open]".repeat(n) + &"[end if]".repeat(n);
+    let text = g1_with(|v| {
+        for info in v["infos"].as_array_mut().unwrap() {
+            if info[0] == "r_0" {
+                info[1]["desc"] = deep.clone().into();
+            }
+        }
+    });
+    let e = Game::from_json_str(&text).unwrap_err();
+    assert!(matches!(e, GameError::TextTooDeep { .. }), "{e}");
+    assert!(e.to_string().contains("entity `r_0`"), "{e}");
+}
+
 #[test]
 fn the_walkthrough_wins_and_the_game_then_waits_for_an_answer() {
     let game = Arc::new(Game::from_json_str(G3).unwrap());

@@ -31,3 +31,49 @@ fn shipped_traces_replay_with_equal_logic() {
     }
     println!("text differences: {text_total}");
 }
+
+/// What `agir conformance textworld DIR` does with every `*.game.json` of a folder: load the
+/// case, replay it if it loads, report an error for it if not, and go on with the next file.
+#[test]
+fn a_game_without_the_players_room_is_reported_and_the_other_files_still_replay() {
+    use agir_text::conformance::{load, TraceError};
+    use agir_text::GameError;
+
+    let dir = std::env::temp_dir().join(format!("agir-conformance-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (_, g1, trace, probes) = shipped()[0];
+    let mut bad: serde_json::Value = serde_json::from_str(g1).unwrap();
+    bad["world"] = serde_json::json!([]);
+    // `a` sorts first: a file that stopped the run would hide `g1`.
+    std::fs::write(dir.join("a.game.json"), bad.to_string()).unwrap();
+    std::fs::write(dir.join("a.trace.jsonl"), trace).unwrap();
+    std::fs::write(dir.join("g1.game.json"), g1).unwrap();
+    std::fs::write(dir.join("g1.trace.jsonl"), trace).unwrap();
+    std::fs::write(dir.join("g1.probes.json.gz"), probes).unwrap();
+
+    let mut games: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".game.json"))
+        .collect();
+    games.sort();
+    let results: Vec<_> = games.iter().map(|g| load(g).map(|c| replay(&c))).collect();
+    let _ = std::fs::remove_dir_all(&dir);
+
+    assert_eq!(results.len(), 2);
+    match &results[0] {
+        Err(TraceError::Game { path, source }) => {
+            assert!(path.ends_with("a.game.json"), "{path}");
+            assert!(matches!(source, GameError::NoPlayerRoom { .. }), "{source}");
+            let shown = results[0].as_ref().unwrap_err().to_string();
+            assert!(
+                shown.contains("a.game.json") && shown.contains("at(P, r)"),
+                "{shown}"
+            );
+        }
+        other => panic!("the bad game should be an error, got {other:?}"),
+    }
+    let report = results[1].as_ref().expect("g1 loads");
+    assert!(report.passed() && report.steps == 60);
+}
