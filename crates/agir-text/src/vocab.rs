@@ -240,12 +240,27 @@ impl Vocabulary {
 
     /// Reads a vocabulary written by [`Vocabulary::save`].
     pub fn load(path: &Path) -> Result<Vocabulary, VocabularyError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| VocabularyError::File {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        Vocabulary::parse(&text, &name)
+    }
+
+    /// Parses the JSON text [`Vocabulary::save`] writes (a list of words, `<pad>` and `<unk>`
+    /// first).
+    pub fn from_json_str(text: &str) -> Result<Vocabulary, VocabularyError> {
+        Vocabulary::parse(text, "vocabulary JSON")
+    }
+
+    /// [`Vocabulary::from_json_str`], naming the file `path` in errors.
+    fn parse(text: &str, path: &str) -> Result<Vocabulary, VocabularyError> {
         let err = |message: String| VocabularyError::File {
-            path: path.display().to_string(),
+            path: path.to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let words: Vec<String> = serde_json::from_str(&text)
+        let words: Vec<String> = serde_json::from_str(text)
             .map_err(|e| err(format!("not a vocabulary (a JSON list of words): {e}")))?;
         if words.len() < 2 || words[0] != "<pad>" || words[1] != "<unk>" {
             return Err(err("a vocabulary starts with \"<pad>\", \"<unk>\"".into()));
