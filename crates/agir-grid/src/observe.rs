@@ -4,6 +4,11 @@ use crate::grid::{Pos, DIR_TO_VEC};
 use crate::object::Object;
 use crate::world::GridWorld;
 
+/// The widest egocentric view accepted. MiniGrid sets no limit, but a view of side `V` is `V^2`
+/// cells and `3 V^2` bytes, allocated per environment: a state file asking for a view of a
+/// billion cells must be an error, not an out-of-memory abort.
+pub const MAX_VIEW_SIZE: usize = 255;
+
 /// Scratch space of one observation: the view's objects and visibility mask, reused between
 /// steps so that observing never allocates.
 #[derive(Clone, Debug, Default)]

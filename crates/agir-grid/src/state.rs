@@ -10,7 +10,7 @@ use thiserror::Error;
 
 use crate::grid::{Grid, Pos};
 use crate::object::{Color, Kind, Object};
-use crate::observe::ViewScratch;
+use crate::observe::{ViewScratch, MAX_VIEW_SIZE};
 use crate::world::{GridWorld, Success};
 
 /// An `[x][y][channel]` encoding (a full grid or an observation image).
@@ -173,9 +173,12 @@ impl InitialState {
         if self.agent_dir > 3 {
             return bad(format!("agent_dir must be 0..=3, got {}", self.agent_dir));
         }
-        if self.agent_view_size < 3 || self.agent_view_size % 2 == 0 {
+        if self.agent_view_size < 3
+            || self.agent_view_size % 2 == 0
+            || self.agent_view_size > MAX_VIEW_SIZE
+        {
             return bad(format!(
-                "agent_view_size must be odd and >= 3, got {}",
+                "agent_view_size must be odd, from 3 to {MAX_VIEW_SIZE}, got {}",
                 self.agent_view_size
             ));
         }

@@ -117,7 +117,8 @@ impl GridWorld {
     /// One step of MiniGrid's dynamics. The feedback's `effective` is true exactly when the agent
     /// position, direction, carried object or some grid cell changed; actions are never rejected.
     pub fn step(&mut self, action: GridAction) -> Step {
-        self.step_count += 1;
+        // A loaded state may start at any count; saturating keeps u32::MAX from overflowing.
+        self.step_count = self.step_count.saturating_add(1);
         let mut reward = 0.0;
         let mut terminated = false;
         let mut effective = false;

@@ -189,9 +189,25 @@ fn hand_designed_states_load_and_bad_ones_are_explained() {
         .unwrap_err()
         .to_string()
         .contains("no box there"));
-    let mut bad = state;
+    let mut bad = state.clone();
     bad.grid.pop();
     assert!(bad.to_world().is_err());
+    // A view of a billion cells is refused, not allocated (this panicked on the overflowing
+    // size of the observation).
+    let mut bad = state.clone();
+    bad.agent_view_size = 2_147_483_647;
+    let err = bad.to_world().unwrap_err().to_string();
+    assert!(
+        err.contains("agent_view_size") && err.contains("255"),
+        "{err}"
+    );
+    // Any step count loads, and stepping past u32::MAX saturates instead of overflowing.
+    let mut late = state;
+    late.step_count = u32::MAX;
+    late.max_steps = u32::MAX;
+    let mut w = late.to_world().unwrap();
+    let st = w.step(GridAction::Left);
+    assert!(st.truncated && w.step_count == u32::MAX);
 }
 
 #[test]
@@ -240,5 +256,9 @@ fn view_size_is_configurable() {
     assert!(agir_grid::make("MiniGrid-Empty-8x8-v0")
         .unwrap()
         .with_view_size(4)
+        .is_err());
+    assert!(agir_grid::make("MiniGrid-Empty-8x8-v0")
+        .unwrap()
+        .with_view_size(257)
         .is_err());
 }

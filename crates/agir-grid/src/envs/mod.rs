@@ -33,7 +33,7 @@ pub use rewardless::Rewardless;
 use agir_core::{env::check_discrete, ActionSpace, DType, Env, ObservationSpace, SpaceError, Step};
 
 use crate::generate::{GenError, GenRng};
-use crate::observe::ViewScratch;
+use crate::observe::{ViewScratch, MAX_VIEW_SIZE};
 use crate::world::{GridAction, GridWorld};
 
 /// A layout generator: writes a new initial state into a world (grid, agent, mission, limits).
@@ -95,11 +95,11 @@ impl GridEnv {
         }
     }
 
-    /// Sets the side of the egocentric view (odd, at least 3; MiniGrid's default is 7).
+    /// Sets the side of the egocentric view (odd, 3 to [`MAX_VIEW_SIZE`]; MiniGrid's default is 7).
     pub fn with_view_size(mut self, view_size: usize) -> Result<GridEnv, SpaceError> {
-        if view_size < 3 || view_size % 2 == 0 {
+        if view_size < 3 || view_size % 2 == 0 || view_size > MAX_VIEW_SIZE {
             return Err(SpaceError::Invalid(format!(
-                "the view size must be odd and at least 3, got {view_size}"
+                "the view size must be odd, from 3 to {MAX_VIEW_SIZE}, got {view_size}"
             )));
         }
         self.view_size = view_size;
