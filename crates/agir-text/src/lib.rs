@@ -14,7 +14,8 @@
 //! - [`parser`]: Inform 7's reading of free-text commands;
 //! - [`text`]: descriptions, messages, Inform text substitutions;
 //! - [`policy`]: the quest's winning policy and intermediate reward;
-//! - [`play`]: [`Session`], one episode: reset, step, infos;
+//! - [`play`]: [`Session`], one episode: reset, step, infos, and the out-of-world commands
+//!   (`save`, `restore`, `restart`, `quit`, `undo`);
 //! - [`conformance`]: replay of traces recorded from TextWorld (results and known deviations in
 //!   `CONFORMANCE.md`);
 //! - [`vocab`]: words to token ids, per game or shared across games;
@@ -64,6 +65,6 @@ pub use error::GameError;
 pub use game::{Entity, Game, Quest};
 pub use logic::{EntityId, Fact, Ty};
 pub use parser::{ParsedCommand, Verb};
-pub use play::{Outcome, Session};
+pub use play::{MetaCommand, Outcome, Session};
 pub use state::ActionInst;
 pub use vocab::{Vocabulary, VocabularyError};

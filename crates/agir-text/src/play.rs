@@ -2,6 +2,11 @@
 //! turn semantics (§5.1): parser errors take no turn; anything that reaches the action stage
 //! takes one, even when it fails; the quest is checked only after a turn; `moves` counts the
 //! logic actions that fired.
+//!
+//! The out-of-world commands of Inform's final question work as their names say, at any time:
+//! `restart`, `restore` (the state `save` kept, if any), `quit` and `undo` (the last
+//! turn-taking command, one level, as Inform keeps one undo state). They take no turn. Inform
+//! asks "Are you sure?" before a `restart` or `quit` in mid-game; the session does not.
 
 use std::sync::Arc;
 
@@ -36,6 +41,103 @@ pub struct Outcome {
     pub logic_action: Option<ActionInst>,
 }
 
+/// An out-of-world command: one of the answers to Inform's final question (`restart`,
+/// `restore`, `quit`, `undo`), or `save`. Typed alone, in any case.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MetaCommand {
+    /// `save`: keep the current state for a later `restore` (one slot).
+    Save,
+    /// `restore`: go back to the state `save` kept.
+    Restore,
+    /// `restart`: start the game from the beginning.
+    Restart,
+    /// `quit`: end the session.
+    Quit,
+    /// `undo`: take back the last turn-taking command.
+    Undo,
+}
+
+impl MetaCommand {
+    /// The meta-command a parsed command is, if it is one: the word alone (`undo`, not
+    /// `undo that`), as Inform's final question matches its answers.
+    pub fn of(cmd: &ParsedCommand) -> Option<MetaCommand> {
+        if cmd.verb != Verb::Unknown || !cmd.words.is_empty() {
+            return None;
+        }
+        Some(match cmd.verb_word.as_str() {
+            "save" => MetaCommand::Save,
+            "restore" => MetaCommand::Restore,
+            "restart" => MetaCommand::Restart,
+            "quit" => MetaCommand::Quit,
+            "undo" => MetaCommand::Undo,
+            _ => return None,
+        })
+    }
+}
+
+/// What a turn changes: everything `undo` and `restore` put back.
+#[derive(Clone, Debug)]
+struct Progress {
+    world: World,
+    score: i64,
+    moves: u32,
+    turns: u32,
+    won: bool,
+    last_action: Option<ActionInst>,
+    policies: Vec<Policy>,
+    completed: Vec<bool>,
+}
+
+impl Progress {
+    fn of(s: &Session) -> Progress {
+        Progress {
+            world: s.world.clone(),
+            score: s.score,
+            moves: s.moves,
+            turns: s.turns,
+            won: s.won,
+            last_action: s.last_action,
+            policies: s.policies.clone(),
+            completed: s.completed.clone(),
+        }
+    }
+
+    /// Copies `s`'s progress in, reusing the vectors (no allocation once they have grown).
+    fn copy_from(&mut self, s: &Session) {
+        self.world.clone_from(&s.world);
+        self.score = s.score;
+        self.moves = s.moves;
+        self.turns = s.turns;
+        self.won = s.won;
+        self.last_action = s.last_action;
+        self.policies.clone_from(&s.policies);
+        self.completed.clone_from(&s.completed);
+    }
+
+    fn put_back(&self, s: &mut Session) {
+        s.world.clone_from(&self.world);
+        s.score = self.score;
+        s.moves = self.moves;
+        s.turns = self.turns;
+        s.won = self.won;
+        s.last_action = self.last_action;
+        s.policies.clone_from(&self.policies);
+        s.completed.clone_from(&self.completed);
+    }
+}
+
+/// What a step answers once the session has quit.
+const QUIT_TEXT: &str = "The session is over: you quit. Start a new session to play again.";
+
+/// `undo` with no turn taken since the start (or a restart): Inform's words.
+const NOTHING_TO_UNDO: &str = "You can't \"undo\" what hasn't been done.";
+
+/// `undo` right after an undo: one level is kept, as in Inform.
+const UNDO_TWICE: &str = "You can't \"undo\" twice in succession. Sorry!";
+
+/// `undo` right after a restore: the turn before it belongs to another game.
+const UNDO_PAST_RESTORE: &str = "You can't \"undo\" past a restore: take a turn first.";
+
 /// One episode of a game. `Clone` is cheap (a few small vectors), to probe a command from a
 /// state and throw the copy away.
 #[derive(Clone, Debug)]
@@ -50,6 +152,13 @@ pub struct Session {
     policies: Vec<Policy>,
     completed: Vec<bool>,
     scratch: Vec<EntityId>,
+    /// The progress before the last turn-taking command (kept allocated between turns).
+    before_turn: Option<Box<Progress>>,
+    /// `None` when `undo` can take `before_turn` back; otherwise why it cannot.
+    no_undo: Option<&'static str>,
+    /// What `save` kept.
+    saved: Option<Box<Progress>>,
+    quit: bool,
 }
 
 /// Why a thing cannot be held for an action (Inform's implicit take, which TextWorld's rules
@@ -83,12 +192,20 @@ impl Session {
             policies,
             completed,
             scratch: Vec::with_capacity(16),
+            before_turn: None,
+            no_undo: Some(NOTHING_TO_UNDO),
+            saved: None,
+            quit: false,
         }
     }
 
-    /// Starts over; returns the opening text: banner, objective, room description.
+    /// Starts over (what `restart` does); returns the opening text: banner, objective, room
+    /// description. A state kept by [`Session::save`] survives, as a save file outlives a
+    /// restart; there is nothing to undo.
     pub fn reset(&mut self) -> String {
+        let saved = self.saved.take();
         *self = Session::new(self.game.clone());
+        self.saved = saved;
         let mut s = String::from(text::BANNER);
         s.push_str("\n\n");
         s.push_str(self.game.objective());
@@ -284,8 +401,151 @@ impl Session {
         self.step_parsed(&c)
     }
 
-    /// Steps a command parsed beforehand with [`Game::parse`].
+    /// Keeps the current state for [`Session::restore`] (one slot: a second save replaces the
+    /// first).
+    pub fn save(&mut self) {
+        let slot = self.saved.take();
+        self.saved = Some(self.snapshot(slot));
+    }
+
+    /// The progress now, copied into `into` if there is one (no allocation then).
+    fn snapshot(&self, into: Option<Box<Progress>>) -> Box<Progress> {
+        match into {
+            Some(mut p) => {
+                p.copy_from(self);
+                p
+            }
+            None => Box::new(Progress::of(self)),
+        }
+    }
+
+    /// Whether [`Session::save`] has kept a state.
+    pub fn has_saved(&self) -> bool {
+        self.saved.is_some()
+    }
+
+    /// Goes back to the state [`Session::save`] kept; `false` (and nothing changes) if none
+    /// was. There is nothing to undo afterwards.
+    pub fn restore(&mut self) -> bool {
+        let Some(saved) = self.saved.take() else {
+            return false;
+        };
+        saved.put_back(self);
+        self.saved = Some(saved);
+        self.no_undo = Some(UNDO_PAST_RESTORE);
+        true
+    }
+
+    /// Whether [`Session::undo`] would take a turn back.
+    pub fn can_undo(&self) -> bool {
+        self.no_undo.is_none()
+    }
+
+    /// Takes back the last turn-taking command (parser errors and meta-commands take no turn),
+    /// won game included; one level, as Inform's undo: `false` (and nothing changes) at the
+    /// start, after a restart or restore, and right after an undo.
+    pub fn undo(&mut self) -> bool {
+        if self.no_undo.is_some() {
+            return false;
+        }
+        let Some(before) = self.before_turn.take() else {
+            return false;
+        };
+        before.put_back(self);
+        // The box stays for the next turn's copy, so that stepping does not allocate.
+        self.before_turn = Some(before);
+        self.no_undo = Some(UNDO_TWICE);
+        true
+    }
+
+    /// Ends the session: every later step answers that it is over (and changes nothing) until
+    /// [`Session::reset`].
+    pub fn quit(&mut self) {
+        self.quit = true;
+    }
+
+    /// Whether the player quit ([`Session::quit`] or the `quit` command).
+    pub fn has_quit(&self) -> bool {
+        self.quit
+    }
+
+    /// Runs a meta-command; `None` when it is not an answer now (`save` once the game is over
+    /// gets Inform's "Please give one of the answers above.").
+    fn meta(&mut self, m: MetaCommand) -> Option<Outcome> {
+        let over = self.won;
+        let score_before = self.score;
+        // Once the game is over, a refusal asks the final question again, as Inform does.
+        let refuse = |why: &str| {
+            if over {
+                format!("{why}\n\n\n{}", text::END_QUESTION)
+            } else {
+                why.to_string()
+            }
+        };
+        let feedback = match m {
+            MetaCommand::Save if over => return None,
+            MetaCommand::Save => {
+                self.save();
+                "Ok.".to_string()
+            }
+            MetaCommand::Restore => {
+                if self.restore() {
+                    let mut s = String::from("Ok.\n\n");
+                    text::room_description(&self.game, &self.world, self.room(), &mut s);
+                    s.trim_end().to_string()
+                } else {
+                    refuse("There is no saved game to restore: SAVE keeps one to come back to.")
+                }
+            }
+            MetaCommand::Restart => self.reset(),
+            MetaCommand::Quit => {
+                self.quit = true;
+                String::new()
+            }
+            MetaCommand::Undo => {
+                let why = self.no_undo;
+                if self.undo() {
+                    "[Previous turn undone.]".to_string()
+                } else {
+                    refuse(why.unwrap_or(NOTHING_TO_UNDO))
+                }
+            }
+        };
+        Some(Outcome {
+            feedback,
+            score: self.score,
+            reward: self.score - score_before,
+            intermediate_reward: 0,
+            done: self.won || self.quit,
+            won: self.won,
+            lost: false,
+            turn_taken: false,
+            logic_action: None,
+        })
+    }
+
+    /// Steps a command parsed beforehand with [`Game::parse`]: a [`MetaCommand`] acts on the
+    /// session (no turn taken); after the game is won, anything else gets Inform's "Please give
+    /// one of the answers above."; after a quit, everything gets that the session is over.
     pub fn step_parsed(&mut self, cmd: &ParsedCommand) -> Outcome {
+        if self.quit {
+            return Outcome {
+                feedback: QUIT_TEXT.to_string(),
+                score: self.score,
+                reward: 0,
+                intermediate_reward: 0,
+                done: true,
+                won: self.won,
+                lost: false,
+                turn_taken: false,
+                logic_action: None,
+            };
+        }
+        if let Some(m) = MetaCommand::of(cmd) {
+            if let Some(out) = self.meta(m) {
+                return out;
+            }
+        }
         let mut out = Outcome {
             feedback: String::new(),
             score: self.score,
@@ -316,6 +576,9 @@ impl Session {
             }
         };
         out.turn_taken = true;
+        let slot = self.before_turn.take();
+        self.before_turn = Some(self.snapshot(slot));
+        self.no_undo = None;
         self.turns += 1;
         let (report, action, custom) = self.act(&r);
         let mut feedback = match &r.inferred {

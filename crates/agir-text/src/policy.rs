@@ -128,11 +128,28 @@ pub fn plan(game: &Game, world: &World, win: &[Fact]) -> Option<Vec<ActionInst>>
 }
 
 /// The tracked winning policy.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Policy {
     quest: usize,
     actions: Vec<ActionInst>,
     winnable: bool,
+}
+
+// By hand for `clone_from`, which reuses the action vector (see `World`'s `Clone`).
+impl Clone for Policy {
+    fn clone(&self) -> Policy {
+        Policy {
+            quest: self.quest,
+            actions: self.actions.clone(),
+            winnable: self.winnable,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Policy) {
+        self.quest = source.quest;
+        self.actions.clone_from(&source.actions);
+        self.winnable = source.winnable;
+    }
 }
 
 impl Policy {

@@ -17,12 +17,30 @@ pub struct ActionInst {
 }
 
 /// The logic state plus the listing order of the object tree.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Debug, PartialEq, Eq)]
 pub struct World {
     facts: Vec<Fact>,
     /// Per entity: when it last moved (larger = later); initial values follow declaration order.
     stamps: Vec<i32>,
     clock: i32,
+}
+
+// By hand for `clone_from`, which reuses the vectors: the session copies its state before every
+// turn (for UNDO) without allocating.
+impl Clone for World {
+    fn clone(&self) -> World {
+        World {
+            facts: self.facts.clone(),
+            stamps: self.stamps.clone(),
+            clock: self.clock,
+        }
+    }
+
+    fn clone_from(&mut self, source: &World) {
+        self.facts.clone_from(&source.facts);
+        self.stamps.clone_from(&source.stamps);
+        self.clock = source.clock;
+    }
 }
 
 impl World {

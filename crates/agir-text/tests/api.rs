@@ -278,3 +278,142 @@ fn pre_parsed_commands_step_like_text_and_clones_are_independent() {
         "take(P, r_1, k_2, I)"
     );
 }
+
+/// A session of G3 with its walkthrough played to the win.
+fn won_g3() -> (Arc<Game>, Session) {
+    let game = Arc::new(Game::from_json_str(G3).unwrap());
+    let mut s = Session::new(game.clone());
+    s.reset();
+    for cmd in game.walkthrough() {
+        s.step(cmd);
+    }
+    assert!(s.won());
+    (game, s)
+}
+
+#[test]
+fn restart_after_the_end_starts_the_game_again() {
+    let (game, mut s) = won_g3();
+    let o = s.step("RESTART");
+    assert!(
+        !o.done && !o.won && !o.turn_taken && o.reward == -1,
+        "{o:?}"
+    );
+    assert!(o.feedback.contains(game.objective()) && o.feedback.contains("-= "));
+    assert_eq!((s.score(), s.moves(), s.turns(), s.won()), (0, 0, 1, false));
+    let fresh = Session::new(game.clone());
+    assert_eq!(s.facts(), fresh.facts());
+    for cmd in game.walkthrough() {
+        s.step(cmd);
+    }
+    assert!(s.won(), "the restarted game can be won again");
+}
+
+#[test]
+fn undo_after_the_end_takes_back_the_winning_command() {
+    let (game, mut s) = won_g3();
+    let last = game.walkthrough().last().unwrap().clone();
+    let o = s.step("undo");
+    assert_eq!(o.feedback, "[Previous turn undone.]");
+    assert!(!o.done && !o.won && o.score == 0 && o.reward == -1, "{o:?}");
+    assert_eq!((s.score(), s.moves(), s.turns(), s.won()), (0, 3, 4, false));
+    assert_eq!(s.policy_commands(), std::slice::from_ref(&last));
+    // One level, as in Inform.
+    let o = s.step("undo");
+    assert!(o.feedback.contains("twice in succession"), "{}", o.feedback);
+    assert_eq!(s.moves(), 3);
+    let o = s.step(&last);
+    assert!(o.won && s.score() == 1);
+}
+
+#[test]
+fn undo_takes_back_the_last_turn_in_mid_game() {
+    let game = Arc::new(Game::from_json_str(G1).unwrap());
+    let mut s = Session::new(game.clone());
+    s.reset();
+    let o = s.step("undo");
+    assert_eq!(o.feedback, "You can't \"undo\" what hasn't been done.");
+    let start = s.facts();
+    s.step("go south");
+    assert_ne!(s.facts(), start);
+    // A parser error takes no turn: undo still takes back the move before it.
+    s.step("dance");
+    let o = s.step("undo");
+    assert!(o.feedback.contains("undone") && !o.turn_taken);
+    assert_eq!(s.facts(), start);
+    assert_eq!((s.moves(), s.turns()), (0, 1));
+    assert_eq!(s.description(), Session::new(game).description());
+    // `undo` with more words is not the meta-command.
+    let o = s.step("undo that");
+    assert_eq!(o.feedback, "That's not a verb I recognise.");
+}
+
+#[test]
+fn restore_brings_back_what_save_kept_or_says_there_is_none() {
+    let (game, mut s) = won_g3();
+    // Nothing saved: said plainly, and the final question asked again.
+    let o = s.step("restore");
+    assert!(
+        o.feedback.starts_with("There is no saved game to restore")
+            && o.feedback.ends_with("UNDO the last command?")
+            && o.done,
+        "{}",
+        o.feedback
+    );
+    assert!(s.won());
+    // `save` is not an answer to the final question.
+    let o = s.step("save");
+    assert!(o
+        .feedback
+        .starts_with("Please give one of the answers above."));
+    assert!(!s.has_saved());
+
+    let mut s = Session::new(game.clone());
+    s.reset();
+    let walk = game.walkthrough();
+    s.step(&walk[0]);
+    s.step(&walk[1]);
+    let o = s.step("save");
+    assert!(o.feedback == "Ok." && !o.turn_taken && s.has_saved());
+    let (facts, turns) = (s.facts(), s.turns());
+    for cmd in &walk[2..] {
+        s.step(cmd);
+    }
+    assert!(s.won());
+    let o = s.step("restore");
+    assert!(o.feedback.starts_with("Ok.\n\n-= "), "{}", o.feedback);
+    assert!(!o.done && o.reward == -1);
+    assert_eq!((s.facts(), s.turns(), s.won()), (facts, turns, false));
+    assert!(!s.can_undo(), "no undo past a restore");
+    assert!(s.step("undo").feedback.contains("past a restore"));
+    // The save survives a restart.
+    s.step("restart");
+    assert!(s.has_saved() && s.restore());
+    for cmd in &walk[2..] {
+        s.step(cmd);
+    }
+    assert!(s.won());
+}
+
+#[test]
+fn quit_ends_the_session() {
+    let (game, mut s) = won_g3();
+    let o = s.step("quit");
+    assert!(o.done && s.has_quit() && !o.turn_taken);
+    let facts = s.facts();
+    for cmd in ["look", "restart", "undo", "go north"] {
+        let o = s.step(cmd);
+        assert!(
+            o.done && o.feedback.contains("you quit"),
+            "{cmd}: {}",
+            o.feedback
+        );
+    }
+    assert_eq!(s.facts(), facts);
+    // In mid-game too; a reset starts a new session.
+    let mut s = Session::new(game);
+    s.reset();
+    assert!(s.step("quit").done && s.has_quit());
+    s.reset();
+    assert!(!s.has_quit() && !s.step("look").done);
+}
