@@ -9,8 +9,8 @@ use agir_text::{Game, Session};
 use anyhow::{Context, Result};
 
 const HELP: &str = "Type commands as in TextWorld (`go north`, `open chest`, `take key from \
-box`). `:admissible` lists the admissible commands, `:walkthrough` shows the solution, \
-`:quit` (or end of input) leaves.";
+box`); `save`, `restore`, `undo`, `restart` and `quit` do what they say. `:admissible` lists \
+the admissible commands, `:walkthrough` shows the solution, `:quit` (or end of input) leaves.";
 
 /// Plays `path` on standard input and output.
 pub fn run(path: &Path) -> Result<ExitCode> {
@@ -48,6 +48,9 @@ pub fn run(path: &Path) -> Result<ExitCode> {
                 }
                 if o.won {
                     writeln!(out, "[won in {} moves]", play.moves())?;
+                }
+                if play.has_quit() {
+                    break;
                 }
             }
         }
