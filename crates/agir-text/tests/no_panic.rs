@@ -291,11 +291,10 @@ proptest! {
     ) {
         let mut v = Vocabulary::for_game_json(GAMES[0]).unwrap();
         v.add_text("chest locker").unwrap();
-        let dir = std::env::temp_dir().join(format!("agir-no-panic-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("vocab.json");
-        v.save(&path).unwrap();
-        let saved = std::fs::read_to_string(&path).unwrap();
+        // What `save` writes: the words in id order.
+        let words: Vec<&str> = (0..v.len()).filter_map(|i| v.word(i as u16)).collect();
+        let saved = serde_json::to_string(&words).unwrap();
+        prop_assert!(Vocabulary::from_json_str(&saved).unwrap() == v);
         let text = mutated(&saved, &edits);
         if let Ok(v) = Vocabulary::from_json_str(&text) {
             let mut out = [0u16; 16];
