@@ -94,6 +94,97 @@ fn bad_games_are_refused_with_the_reason() {
     assert!(e.contains("cannot read /nonexistent/game.json"), "{e}");
 }
 
+/// G1 with its JSON edited by `f`.
+fn g1_with(f: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(G1).unwrap();
+    f(&mut v);
+    v.to_string()
+}
+
+#[test]
+fn a_game_must_put_the_player_in_one_room() {
+    // No facts at all: the session would have no room to describe (this used to panic in reset).
+    let e = Game::from_json_str(&g1_with(|v| v["world"] = serde_json::json!([]))).unwrap_err();
+    assert!(matches!(e, GameError::NoPlayerRoom { .. }), "{e}");
+    let e = e.to_string();
+    assert!(
+        e.contains("no `at(P, r)` fact") && e.contains("exactly one"),
+        "{e}"
+    );
+
+    // The player's fact removed, the others kept.
+    let no_player = g1_with(|v| {
+        let world = v["world"].as_array_mut().unwrap();
+        world.retain(|f| !(f["name"] == "at" && f["arguments"][0]["name"] == "P"));
+    });
+    let e = Game::from_json_str(&no_player).unwrap_err();
+    assert!(matches!(e, GameError::NoPlayerRoom { .. }), "{e}");
+
+    // The player in a container, and in two rooms.
+    let moved = |to: &'static str| {
+        move |v: &mut serde_json::Value| {
+            for f in v["world"].as_array_mut().unwrap() {
+                if f["name"] == "at" && f["arguments"][0]["name"] == "P" {
+                    f["arguments"][1]["name"] = to.into();
+                }
+            }
+        }
+    };
+    let e = Game::from_json_str(&g1_with(moved("c_0")))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("it has only at(P, c_0), not in a room"), "{e}");
+    let two = g1_with(|v| {
+        let world = v["world"].as_array_mut().unwrap();
+        let mut f = world
+            .iter()
+            .find(|f| f["name"] == "at" && f["arguments"][0]["name"] == "P")
+            .unwrap()
+            .clone();
+        f["arguments"][1]["name"] = if f["arguments"][1]["name"] == "r_0" {
+            "r_2".into()
+        } else {
+            "r_0".into()
+        };
+        world.push(f);
+    });
+    let e = Game::from_json_str(&two).unwrap_err();
+    assert!(
+        matches!(e, GameError::PlayerInSeveralPlaces { ref facts } if facts.len() == 2),
+        "{e}"
+    );
+}
+
+#[test]
+fn rewards_that_would_overflow_the_score_are_refused() {
+    // Two quests worth i64::MAX each: the score would overflow when both are done.
+    let huge = g1_with(|v| {
+        v["quests"][0]["reward"] = i64::MAX.into();
+        let q = v["quests"][0].clone();
+        v["quests"].as_array_mut().unwrap().push(q);
+    });
+    let e = Game::from_json_str(&huge).unwrap_err().to_string();
+    assert!(e.contains("rewards") && e.contains("small `reward`"), "{e}");
+    let fine = g1_with(|v| v["quests"][0]["reward"] = (-5).into());
+    assert_eq!(Game::from_json_str(&fine).unwrap().max_score(), -5);
+}
+
+#[test]
+fn deeply_nested_texts_are_refused_not_a_stack_overflow() {
+    let n = 100_000;
+    let deep = "[if c_0 is open]".repeat(n) + &"[end if]".repeat(n);
+    let text = g1_with(|v| {
+        for info in v["infos"].as_array_mut().unwrap() {
+            if info[0] == "r_0" {
+                info[1]["desc"] = deep.clone().into();
+            }
+        }
+    });
+    let e = Game::from_json_str(&text).unwrap_err();
+    assert!(matches!(e, GameError::TextTooDeep { .. }), "{e}");
+    assert!(e.to_string().contains("entity `r_0`"), "{e}");
+}
+
 #[test]
 fn the_walkthrough_wins_and_the_game_then_waits_for_an_answer() {
     let game = Arc::new(Game::from_json_str(G3).unwrap());
@@ -186,4 +277,143 @@ fn pre_parsed_commands_step_like_text_and_clones_are_independent() {
         game.action_string(&ob.logic_action.unwrap()),
         "take(P, r_1, k_2, I)"
     );
+}
+
+/// A session of G3 with its walkthrough played to the win.
+fn won_g3() -> (Arc<Game>, Session) {
+    let game = Arc::new(Game::from_json_str(G3).unwrap());
+    let mut s = Session::new(game.clone());
+    s.reset();
+    for cmd in game.walkthrough() {
+        s.step(cmd);
+    }
+    assert!(s.won());
+    (game, s)
+}
+
+#[test]
+fn restart_after_the_end_starts_the_game_again() {
+    let (game, mut s) = won_g3();
+    let o = s.step("RESTART");
+    assert!(
+        !o.done && !o.won && !o.turn_taken && o.reward == -1,
+        "{o:?}"
+    );
+    assert!(o.feedback.contains(game.objective()) && o.feedback.contains("-= "));
+    assert_eq!((s.score(), s.moves(), s.turns(), s.won()), (0, 0, 1, false));
+    let fresh = Session::new(game.clone());
+    assert_eq!(s.facts(), fresh.facts());
+    for cmd in game.walkthrough() {
+        s.step(cmd);
+    }
+    assert!(s.won(), "the restarted game can be won again");
+}
+
+#[test]
+fn undo_after_the_end_takes_back_the_winning_command() {
+    let (game, mut s) = won_g3();
+    let last = game.walkthrough().last().unwrap().clone();
+    let o = s.step("undo");
+    assert_eq!(o.feedback, "[Previous turn undone.]");
+    assert!(!o.done && !o.won && o.score == 0 && o.reward == -1, "{o:?}");
+    assert_eq!((s.score(), s.moves(), s.turns(), s.won()), (0, 3, 4, false));
+    assert_eq!(s.policy_commands(), std::slice::from_ref(&last));
+    // One level, as in Inform.
+    let o = s.step("undo");
+    assert!(o.feedback.contains("twice in succession"), "{}", o.feedback);
+    assert_eq!(s.moves(), 3);
+    let o = s.step(&last);
+    assert!(o.won && s.score() == 1);
+}
+
+#[test]
+fn undo_takes_back_the_last_turn_in_mid_game() {
+    let game = Arc::new(Game::from_json_str(G1).unwrap());
+    let mut s = Session::new(game.clone());
+    s.reset();
+    let o = s.step("undo");
+    assert_eq!(o.feedback, "You can't \"undo\" what hasn't been done.");
+    let start = s.facts();
+    s.step("go south");
+    assert_ne!(s.facts(), start);
+    // A parser error takes no turn: undo still takes back the move before it.
+    s.step("dance");
+    let o = s.step("undo");
+    assert!(o.feedback.contains("undone") && !o.turn_taken);
+    assert_eq!(s.facts(), start);
+    assert_eq!((s.moves(), s.turns()), (0, 1));
+    assert_eq!(s.description(), Session::new(game).description());
+    // `undo` with more words is not the meta-command.
+    let o = s.step("undo that");
+    assert_eq!(o.feedback, "That's not a verb I recognise.");
+}
+
+#[test]
+fn restore_brings_back_what_save_kept_or_says_there_is_none() {
+    let (game, mut s) = won_g3();
+    // Nothing saved: said plainly, and the final question asked again.
+    let o = s.step("restore");
+    assert!(
+        o.feedback.starts_with("There is no saved game to restore")
+            && o.feedback.ends_with("UNDO the last command?")
+            && o.done,
+        "{}",
+        o.feedback
+    );
+    assert!(s.won());
+    // `save` is not an answer to the final question.
+    let o = s.step("save");
+    assert!(o
+        .feedback
+        .starts_with("Please give one of the answers above."));
+    assert!(!s.has_saved());
+
+    let mut s = Session::new(game.clone());
+    s.reset();
+    let walk = game.walkthrough();
+    s.step(&walk[0]);
+    s.step(&walk[1]);
+    let o = s.step("save");
+    assert!(o.feedback == "Ok." && !o.turn_taken && s.has_saved());
+    let (facts, turns) = (s.facts(), s.turns());
+    for cmd in &walk[2..] {
+        s.step(cmd);
+    }
+    assert!(s.won());
+    let o = s.step("restore");
+    assert!(o.feedback.starts_with("Ok.\n\n-= "), "{}", o.feedback);
+    assert!(!o.done && o.reward == -1);
+    assert_eq!((s.facts(), s.turns(), s.won()), (facts, turns, false));
+    assert!(!s.can_undo(), "no undo past a restore");
+    assert!(s.step("undo").feedback.contains("past a restore"));
+    // The save survives a restart.
+    s.step("restart");
+    assert!(s.has_saved() && s.restore());
+    for cmd in &walk[2..] {
+        s.step(cmd);
+    }
+    assert!(s.won());
+}
+
+#[test]
+fn quit_ends_the_session() {
+    let (game, mut s) = won_g3();
+    let o = s.step("quit");
+    assert!(o.done && s.has_quit() && !o.turn_taken);
+    let facts = s.facts();
+    for cmd in ["look", "restart", "undo", "go north"] {
+        let o = s.step(cmd);
+        assert!(
+            o.done && o.feedback.contains("you quit"),
+            "{cmd}: {}",
+            o.feedback
+        );
+    }
+    assert_eq!(s.facts(), facts);
+    // In mid-game too; a reset starts a new session.
+    let mut s = Session::new(game);
+    s.reset();
+    assert!(s.step("quit").done && s.has_quit());
+    s.reset();
+    assert!(!s.has_quit() && !s.step("look").done);
 }
