@@ -541,6 +541,34 @@ mod tests {
     }
 
     #[test]
+    fn every_problem_of_a_config_is_reported_and_sizes_that_cannot_fit_are_refused() {
+        let e = RunConfig::from_toml(
+            "algorithm = \"dqn\"\nbatch_size = 50000\nbuffer_size = 40000\n\
+             learning_starts = 200000\ntotal_frames = 1000\ngamma = 2.0\n",
+        )
+        .unwrap_err()
+        .to_string();
+        for what in [
+            "3 problems",
+            "batch_size (50000)",
+            "learning_starts (200000)",
+            "gamma",
+        ] {
+            assert!(e.contains(what), "{what}: {e}");
+        }
+        let e = RunConfig::from_toml("algorithm = \"impala\"\n[network]\nwidth = 100000")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("network.width = 100000") && e.contains("GiB"),
+            "{e}"
+        );
+        let big = RunConfig::from_toml("algorithm = \"dqn\"\n[env]\nsize = 100000").unwrap();
+        let e = big.check().unwrap_err().to_string();
+        assert!(e.contains("size <= 255"), "{e}");
+    }
+
+    #[test]
     fn an_unknown_environment_is_reported_with_the_closest_ids() {
         let cfg = RunConfig::from_toml("algorithm = \"impala\"\nenv = \"MiniGrid-Nope\"").unwrap();
         let e = cfg.check().unwrap_err().to_string();

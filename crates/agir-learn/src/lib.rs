@@ -6,6 +6,7 @@
 //!
 //! - [`atomic`]: atomic file writes (results, metrics, checkpoints).
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
+//! - [`config`]: what config checks share (every problem at once, size limits).
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
 //! - [`impala`]: IMPALA actor-critic with V-trace, actors on threads, the RIDE/TorchBeast
 //!   MiniGrid network, intrinsic rewards plugged in.
@@ -19,12 +20,14 @@
 //!   stacks stored without duplicated frames.
 //! - [`metrics`]: per-run `metrics.csv` with stable namespaced columns, resumable without
 //!   duplicated rows, and read back for reports.
+//! - [`tensorboard`]: TensorBoard event files with the tags of `metrics.csv`.
 //! - [`ppo`]: PPO (clipped surrogate, GAE, value clipping, action masks) on IMPALA's rollouts.
 //! - [`progress`]: progress bar of a long run (frames, SPS, latest return), plain lines in logs.
 #![deny(missing_docs)]
 
 pub mod atomic;
 pub mod checkpoint;
+pub mod config;
 pub mod dqn;
 pub mod impala;
 pub mod intrinsic;
@@ -36,3 +39,4 @@ pub mod ppo;
 pub mod progress;
 pub mod replay;
 pub mod returns;
+pub mod tensorboard;

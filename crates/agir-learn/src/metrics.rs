@@ -11,6 +11,9 @@
 //! [`MetricsWriter::resume`] drop such a line. A resumed run reopens the file with
 //! [`MetricsWriter::resume`], which first drops the rows logged after the checkpoint it resumes
 //! from, so the file never holds the same step twice.
+//!
+//! Every row also goes to the run's TensorBoard event file under the same tags
+//! ([`crate::tensorboard`]), trimmed the same way on resume.
 
 use std::collections::HashMap;
 use std::fs::{self, File, OpenOptions};
@@ -18,6 +21,7 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 use crate::atomic::write_atomic;
+use crate::tensorboard::EventWriter;
 
 /// Name of the metrics file inside a run directory.
 pub const METRICS_FILE: &str = "metrics.csv";
@@ -119,6 +123,7 @@ pub struct MetricsWriter {
     writer: csv::Writer<File>,
     cells: Vec<String>,
     rows: u64,
+    events: EventWriter,
 }
 
 impl std::fmt::Debug for MetricsWriter {
@@ -180,7 +185,8 @@ impl MetricsWriter {
                 path: path.clone(),
                 source,
             })?;
-        Ok(Self::from_parts(path, columns, index, writer, 0))
+        let events = EventWriter::create(run_dir).map_err(io_err("create", run_dir))?;
+        Ok(Self::from_parts(path, columns, index, writer, 0, events))
     }
 
     /// Reopens `run_dir/metrics.csv` for a run resumed from the checkpoint at `global_step`:
@@ -231,12 +237,16 @@ impl MetricsWriter {
             .open(&path)
             .map_err(io_err("open", &path))?;
         let writer = csv::Writer::from_writer(file);
+        let run_dir = run_dir.as_ref();
+        let events =
+            EventWriter::resume(run_dir, global_step).map_err(io_err("rewrite", run_dir))?;
         Ok(Self::from_parts(
             path,
             columns,
             index,
             writer,
             kept.len() as u64,
+            events,
         ))
     }
 
@@ -246,6 +256,7 @@ impl MetricsWriter {
         index: HashMap<String, usize>,
         writer: csv::Writer<File>,
         rows: u64,
+        events: EventWriter,
     ) -> Self {
         Self {
             path,
@@ -254,6 +265,7 @@ impl MetricsWriter {
             writer,
             cells: vec![String::new(); columns.len()],
             rows,
+            events,
         }
     }
 
@@ -279,9 +291,9 @@ impl MetricsWriter {
             given[i] = true;
             self.cells[i] = format_cell(Some(value));
         }
-        if !given[self.index[GLOBAL_STEP]] {
+        let Some(&(_, step)) = values.iter().find(|(name, _)| *name == GLOBAL_STEP) else {
             return Err(MetricsError::MissingGlobalStep);
-        }
+        };
         let path = &self.path;
         self.writer
             .write_record(&self.cells)
@@ -291,7 +303,15 @@ impl MetricsWriter {
                 source,
             })?;
         self.rows += 1;
-        Ok(())
+        let scalars: Vec<(&str, f64)> = values
+            .iter()
+            .copied()
+            .filter(|(name, _)| *name != GLOBAL_STEP)
+            .collect();
+        let events = self.events.path().to_path_buf();
+        self.events
+            .scalars(step.max(0.0) as u64, &scalars)
+            .map_err(io_err("write", &events))
     }
 
     /// A row to fill value by value, then [`Row::write`].

@@ -261,6 +261,17 @@ fn train_writes_a_run_that_eval_reads_back() {
         "global_step,frames,charts/episodic_return,charts/success_rate,charts/forbidden_actions"
     ));
     assert_eq!(csv.lines().count(), 3, "header and two rows");
+    // TensorBoard sees the same scalars under the same tags.
+    let events = std::fs::read(dir.join(agir_learn::tensorboard::EVENTS_FILE)).unwrap();
+    let scalars = agir_learn::tensorboard::read_events(&events).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(scalars.iter().any(|s| s.tag == "charts/forbidden_actions"));
+    assert!(scalars.iter().all(|s| header.contains(&s.tag.as_str())));
+    assert_eq!(
+        scalars.iter().map(|s| s.step).max(),
+        Some(600),
+        "the last row's global_step"
+    );
     let o = agir(&["eval", dir.to_str().unwrap(), "--episodes", "2"]);
     let out = stdout(&o);
     assert!(

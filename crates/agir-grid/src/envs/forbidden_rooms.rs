@@ -26,6 +26,10 @@ pub const ZONE_COLORS: [Color; 5] = [
 pub const BASE_ACTIONS: [GridAction; 3] =
     [GridAction::Left, GridAction::Right, GridAction::Forward];
 
+/// The largest room: far above any maze an agent learns in, and a grid small enough to
+/// allocate (a size of 100000 would ask for 10^10 cells).
+pub const MAX_SIZE: usize = 255;
+
 /// The layout: a `size x size` walled room floored with the colour of a room type drawn per
 /// episode, the goal in the bottom-right corner, the agent anywhere else facing anywhere.
 ///
@@ -40,11 +44,12 @@ pub struct ForbiddenRoomsLevel {
 }
 
 impl ForbiddenRoomsLevel {
-    /// A `size x size` room (walls included, >= 4) with `zones` room types (1..=5).
+    /// A `size x size` room (walls included, 4 to [`MAX_SIZE`]) with `zones` room types
+    /// (1..=5).
     pub fn new(size: usize, zones: usize, max_steps: u32) -> Result<Self, GenError> {
-        if size < 4 {
+        if !(4..=MAX_SIZE).contains(&size) {
             return Err(GenError::Invalid(format!(
-                "ForbiddenRooms needs size >= 4, got {size}"
+                "ForbiddenRooms needs 4 <= size <= {MAX_SIZE} (the thesis: 7), got {size}"
             )));
         }
         if !(1..=ZONE_COLORS.len()).contains(&zones) {

@@ -248,9 +248,13 @@ impl DqnConfig {
         toml::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// Checks the values, saying which is wrong.
+    /// Checks the values and reports every problem at once (one per line).
     pub fn validate(&self) -> Result<(), String> {
-        let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
+        let mut problems = crate::config::Problems::default();
+        let mut check = |ok: bool, msg: &str| -> Result<(), String> {
+            problems.require(ok, msg);
+            Ok(())
+        };
         check(
             self.env.name == "forbidden-rooms" || self.env.name == "text",
             "env.name must be \"forbidden-rooms\" or \"text\"",
@@ -279,8 +283,12 @@ impl DqnConfig {
         )?;
         check((0.0..=1.0).contains(&self.gamma), "gamma must be in [0, 1]")?;
         check(self.lr > 0.0, "lr must be > 0")?;
-        self.optimizer.validate("optimizer")?;
-        self.lr_schedule.validate()?;
+        if let Err(e) = self.optimizer.validate("optimizer") {
+            check(false, &e)?;
+        }
+        if let Err(e) = self.lr_schedule.validate() {
+            check(false, &e)?;
+        }
         check(self.grad_clip >= 0.0, "grad_clip must be >= 0")?;
         check(
             (0.0..=1.0).contains(&self.eps_start) && (0.0..=1.0).contains(&self.eps_end),
@@ -291,9 +299,35 @@ impl DqnConfig {
         check(self.hidden > 0, "hidden must be > 0")?;
         check(self.n_step >= 1, "n_step must be >= 1")?;
         if let Some(p) = &self.prioritized {
-            p.validate().map_err(|e| format!("prioritized: {e}"))?;
+            if let Err(e) = p.validate() {
+                check(false, &format!("prioritized: {e}"))?;
+            }
         }
         check(self.log_every > 0, "log_every must be > 0")?;
+        check(
+            self.batch_size <= self.buffer_size,
+            &format!(
+                "batch_size ({}) must not exceed buffer_size ({}): a batch is drawn from the buffer",
+                self.batch_size, self.buffer_size
+            ),
+        )?;
+        check(
+            self.learning_starts < self.total_frames,
+            &format!(
+                "learning_starts ({}) must be below total_frames ({}): the run would take no \
+                 gradient step",
+                self.learning_starts, self.total_frames
+            ),
+        )?;
+        check(
+            self.hidden <= crate::config::MAX_WIDTH,
+            &format!(
+                "hidden = {} needs about {:.0} GiB for its layers (the limit is {})",
+                self.hidden,
+                crate::config::width_gib(self.hidden),
+                crate::config::MAX_WIDTH
+            ),
+        )?;
         if let Some(f) = &self.frontier {
             check(f.margin >= 0.0, "frontier.margin must be >= 0")?;
             check(
@@ -302,7 +336,7 @@ impl DqnConfig {
             )?;
             check(f.classifier_lr > 0.0, "frontier.classifier_lr must be > 0")?;
         }
-        Ok(())
+        problems.finish()
     }
 
     /// Gradient steps the run will take (the horizon of the learning-rate schedule).

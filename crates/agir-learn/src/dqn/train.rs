@@ -310,6 +310,14 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
         }
         if frame > cfg.learning_starts && frame % cfg.train_every == 0 {
             if let Some(l) = agent.learn() {
+                crate::losses::check_finite(
+                    &[
+                        ("TD", l.td),
+                        ("frontier", l.frontier),
+                        ("classifier", l.classifier),
+                    ],
+                    frame,
+                )?;
                 last_losses = l;
             }
         }

@@ -122,9 +122,13 @@ impl ImpalaConfig {
         toml::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// Checks the values, saying which is wrong and what it should be.
+    /// Checks the values and reports every problem at once, each saying what it should be.
     pub fn validate(&self) -> Result<(), String> {
-        let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
+        let mut problems = crate::config::Problems::default();
+        let mut check = |ok: bool, msg: &str| -> Result<(), String> {
+            problems.require(ok, msg);
+            Ok(())
+        };
         check(self.total_frames > 0, "total_frames must be > 0")?;
         check(
             self.unroll_length > 0,
@@ -151,9 +155,16 @@ impl ImpalaConfig {
         )?;
         check(self.vtrace_clip > 0.0, "vtrace_clip must be > 0 (1)")?;
         check(self.log_every > 0, "log_every must be > 0")?;
-        self.optimizer.validate("optimizer")?;
-        self.network.validate()?;
-        self.intrinsic.validate().map_err(|e| e.to_string())
+        for r in [
+            self.optimizer.validate("optimizer"),
+            self.network.validate(),
+            self.intrinsic.validate().map_err(|e| e.to_string()),
+        ] {
+            if let Err(e) = r {
+                check(false, &e)?;
+            }
+        }
+        problems.finish()
     }
 
     /// Frames of the learning-rate decay.

@@ -49,6 +49,15 @@ impl NetworkConfig {
         if self.width == 0 {
             return Err("network.width must be > 0 (papers: 1024, CPU default 128)".into());
         }
+        if self.width > crate::config::MAX_WIDTH {
+            return Err(format!(
+                "network.width = {} needs about {:.0} GiB for the network (the limit is {}; \
+                 papers: 1024)",
+                self.width,
+                crate::config::width_gib(self.width),
+                crate::config::MAX_WIDTH
+            ));
+        }
         Ok(())
     }
 

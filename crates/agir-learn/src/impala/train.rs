@@ -368,6 +368,14 @@ where
             }
             let clock = Instant::now();
             let stats = learner.learn(&batch)?;
+            crate::losses::check_finite(
+                &[
+                    ("policy-gradient", stats.pg),
+                    ("baseline", stats.baseline),
+                    ("entropy", stats.entropy),
+                ],
+                learner.frames(),
+            )?;
             source.publish(&learner);
             out.profile.learner_seconds += clock.elapsed().as_secs_f64();
             lag_sum += f64::from(stats.policy_lag);

@@ -96,9 +96,13 @@ impl PpoConfig {
         toml::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// Checks the values, saying which is wrong.
+    /// Checks the values and reports every problem at once.
     pub fn validate(&self) -> Result<(), String> {
-        let check = |ok: bool, msg: &str| if ok { Ok(()) } else { Err(msg.to_string()) };
+        let mut problems = crate::config::Problems::default();
+        let mut check = |ok: bool, msg: &str| -> Result<(), String> {
+            problems.require(ok, msg);
+            Ok(())
+        };
         check(self.total_frames > 0, "total_frames must be > 0")?;
         check(
             self.num_envs > 0 && self.num_steps > 0,
@@ -124,8 +128,15 @@ impl PpoConfig {
             "ent_coef, vf_coef and max_grad_norm must be >= 0",
         )?;
         check(self.log_every > 0, "log_every must be > 0")?;
-        self.network.validate()?;
-        self.intrinsic.validate().map_err(|e| e.to_string())
+        for r in [
+            self.network.validate(),
+            self.intrinsic.validate().map_err(|e| e.to_string()),
+        ] {
+            if let Err(e) = r {
+                check(false, &e)?;
+            }
+        }
+        problems.finish()
     }
 
     /// Frames per rollout.

@@ -293,6 +293,14 @@ where
                 stats.clipfrac = clipped;
             }
         }
+        crate::losses::check_finite(
+            &[
+                ("policy", stats.policy_loss),
+                ("value", stats.value_loss),
+                ("entropy", stats.entropy),
+            ],
+            out.frames,
+        )?;
         out.last = stats;
 
         bar.update(out.frames);
