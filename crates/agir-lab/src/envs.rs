@@ -28,6 +28,9 @@ pub fn grid_env(id: &str) -> Result<GridEnv, LabError> {
 pub fn train_impala(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, LabError> {
     cfg.validate().map_err(LabError::Config)?;
     grid_env(&cfg.env)?;
+    if let Some(note) = impala_rounding(cfg) {
+        opts.progress.stage(&note);
+    }
     let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
     let run = |r: Result<TrainOutcome, String>| r.map_err(LabError::Run);
     if let IntrinsicConfig::Amigo(a) = &cfg.intrinsic {
@@ -63,6 +66,24 @@ pub fn train_impala(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOut
     }
 }
 
+/// What an IMPALA budget rounds to: the learner takes whole batches of `unroll_length x
+/// batch_size` frames, so a budget that is not a multiple trains up to the next one. `None` when
+/// it is a multiple.
+pub fn impala_rounding(cfg: &ImpalaConfig) -> Option<String> {
+    let batch = (cfg.unroll_length * cfg.batch_size) as u64;
+    let trained = cfg.total_frames.div_ceil(batch) * batch;
+    (trained != cfg.total_frames).then(|| {
+        format!(
+            "note: IMPALA learns from batches of {} x {} = {batch} frames: total_frames = {} \
+             trains {trained} frames ({} more)",
+            cfg.unroll_length,
+            cfg.batch_size,
+            cfg.total_frames,
+            trained - cfg.total_frames
+        )
+    })
+}
+
 /// Trains PPO on the config's environment (its rewardless version if `rewardless`).
 pub fn train_ppo(
     cfg: &PpoConfig,
@@ -71,6 +92,15 @@ pub fn train_ppo(
 ) -> Result<PpoOutcome, LabError> {
     cfg.validate().map_err(LabError::Config)?;
     grid_env(&cfg.env)?;
+    let rollout = cfg.rollout_frames();
+    let trained = cfg.total_frames.div_ceil(rollout) * rollout;
+    if trained != cfg.total_frames {
+        progress.stage(&format!(
+            "note: PPO learns from rollouts of {} x {} = {rollout} frames: total_frames = {} \
+             trains {trained} frames",
+            cfg.num_envs, cfg.num_steps, cfg.total_frames
+        ));
+    }
     let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
     let r = if cfg.rewardless {
         agir_learn::ppo::train_on(cfg, run_dir, progress, |i| {
@@ -156,4 +186,27 @@ pub fn dqn_text_game(cfg: &DqnConfig, json: Option<String>) -> Result<DqnTextGam
         layout,
         json: game.json,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_impala_budget_says_what_it_rounds_to() {
+        let cfg = ImpalaConfig {
+            total_frames: 20_000,
+            ..ImpalaConfig::default()
+        };
+        let note = impala_rounding(&cfg).unwrap();
+        assert!(
+            note.contains("3200 frames") && note.contains("trains 22400"),
+            "{note}"
+        );
+        let exact = ImpalaConfig {
+            total_frames: 32_000,
+            ..ImpalaConfig::default()
+        };
+        assert_eq!(impala_rounding(&exact), None);
+    }
 }

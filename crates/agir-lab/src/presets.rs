@@ -12,7 +12,7 @@
 //!    when that scale is asked for (`agir train` uses the preset as it is: the paper's values);
 //! 3. `--set key=value`: the user's overrides, last.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::LabError;
 
@@ -177,6 +177,64 @@ pub fn shipped_at(name: &str, scale: Option<&str>, sets: &[String]) -> Result<St
     apply_sets(&to_text(&table)?, sets)
 }
 
+/// Where a config error about key `key` comes from: the file and line (1-based) of the preset
+/// at `path`, or of a base in its `extends` chain, that sets it. Errors from a config are
+/// reported on the resolved TOML; this points the user at their own file instead.
+pub fn locate(path: &Path, key: &str) -> Option<(String, usize)> {
+    let mut file = path.to_path_buf();
+    let (_, mut text) = read_raw(path).ok()?;
+    let mut shipped_name = !path.exists();
+    for _ in 0..MAX_EXTENDS {
+        let shown = if shipped_name {
+            format!("experiments/{}.toml", file.file_stem()?.to_str()?)
+        } else {
+            file.display().to_string()
+        };
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim_start();
+            if let Some(rest) = line.strip_prefix(key) {
+                if rest.trim_start().starts_with('=') {
+                    return Some((shown, i + 1));
+                }
+            }
+        }
+        let table: toml::Table = toml::from_str(&text).ok()?;
+        let base = table.get("extends")?.as_str()?.to_string();
+        let next = file.parent().map(|d| d.join(&base));
+        match next {
+            Some(n) if !shipped_name && n.exists() => {
+                text = std::fs::read_to_string(&n).ok()?;
+                file = n;
+            }
+            _ => {
+                let stem = base.strip_suffix(".toml").unwrap_or(&base);
+                text = shipped(stem)?.text.to_string();
+                file = PathBuf::from(format!("{stem}.toml"));
+                shipped_name = true;
+            }
+        }
+    }
+    None
+}
+
+/// The error `e` of reading the preset at `path`, with the file and line of the key it names
+/// (serde's "unknown field `X`", "invalid type ... for key `X`") when one of the preset's files
+/// sets it.
+pub fn annotate(e: LabError, path: &Path) -> LabError {
+    let text = e.to_string();
+    let key = ["unknown field `", "for key `"].iter().find_map(|p| {
+        let start = text.find(p)? + p.len();
+        let end = text[start..].find('`')?;
+        Some(text[start..start + end].rsplit('.').next()?.to_string())
+    });
+    match key.and_then(|k| locate(path, &k).map(|at| (k, at))) {
+        Some((k, (file, line))) => {
+            LabError::Preset(format!("{text}\n`{k}` is set at {file} line {line}"))
+        }
+        None => e,
+    }
+}
+
 /// Reads a preset file or a shipped preset by name, as it is written.
 fn read_raw(path: &Path) -> Result<(String, String), LabError> {
     let stem = path
@@ -312,6 +370,30 @@ mod layer_tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("no shipped preset `nothing`"), "{e}");
+    }
+
+    #[test]
+    fn a_typo_is_reported_at_its_own_file_and_line() {
+        let dir = std::env::temp_dir().join(format!("agir-typo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("mine.toml");
+        std::fs::write(
+            &path,
+            "extends = \"impala-none.toml\"\n\nunrol_length = 20\n",
+        )
+        .unwrap();
+        let (_, text) = read(&path).unwrap();
+        let e = crate::RunConfig::from_toml(&text).unwrap_err();
+        let e = annotate(e, &path).to_string();
+        assert!(
+            e.contains("unrol_length") && e.contains("mine.toml line 3"),
+            "{e}"
+        );
+        // A key of the shipped base is found there.
+        assert_eq!(
+            locate(&path, "queue"),
+            Some(("experiments/impala-none.toml".into(), 16))
+        );
     }
 
     #[test]

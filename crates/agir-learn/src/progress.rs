@@ -37,6 +37,16 @@ pub enum ProgressMode {
     Hidden,
 }
 
+impl ProgressMode {
+    /// Says on stderr that a stage of long work begins or ended (a greedy evaluation after
+    /// training, a large render), unless progress is hidden, so that no long stage is silent.
+    pub fn stage(self, message: &str) {
+        if self != ProgressMode::Hidden {
+            eprintln!("{message}");
+        }
+    }
+}
+
 enum Output {
     Bar(ProgressBar),
     Plain(Box<dyn Write + Send>),

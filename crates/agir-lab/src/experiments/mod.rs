@@ -111,10 +111,15 @@ pub fn run<X: Experiment>(exp: &X, jobs: usize) -> Result<Vec<String>, LabError>
     exp.report(done.into_iter().map(|(_, s, o)| (s, o)).collect())
 }
 
+/// The most seeds an experiment runs per method (the thesis uses 5 to 9).
+pub const MAX_SEEDS: u64 = 1000;
+
 /// Checks a seed count and returns the seeds `0..n`.
 pub fn seeds(n: u64) -> Result<Vec<u64>, LabError> {
-    if n == 0 {
-        return Err(LabError::Config("--seeds must be at least 1".into()));
+    if n == 0 || n > MAX_SEEDS {
+        return Err(LabError::Config(format!(
+            "--seeds must be from 1 to {MAX_SEEDS} (seeds 0..N per method), got {n}"
+        )));
     }
     Ok((0..n).collect())
 }

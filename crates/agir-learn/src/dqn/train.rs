@@ -372,10 +372,25 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
     if let Some(d) = run_dir {
         agent.save(d)?;
     }
+    let eval_start = Instant::now();
+    if cfg.eval_episodes > 0 {
+        opts.progress.stage(&format!(
+            "{label} seed {}: greedy evaluation, {} episodes...",
+            cfg.seed, cfg.eval_episodes
+        ));
+    }
     for e in 0..cfg.eval_episodes {
         let seed = episode_seed(cfg.seed ^ 0xE7A1, 1, e);
         out.eval
             .push(play_episode(&mut agent, env, seed, 0.0, &mut obs).map_err(|e| e.to_string())?);
+    }
+    if cfg.eval_episodes > 0 {
+        opts.progress.stage(&format!(
+            "{label} seed {}: evaluated in {:.1} s, success rate {:.3}",
+            cfg.seed,
+            eval_start.elapsed().as_secs_f64(),
+            out.eval_success_rate()
+        ));
     }
     Ok((out, agent))
 }

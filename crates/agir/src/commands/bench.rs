@@ -114,11 +114,15 @@ fn resolve(envs: &[String]) -> Result<Vec<String>> {
     Ok(ids)
 }
 
+/// The longest measurement `agir bench envs` takes per environment and mode.
+const MAX_SECONDS: f64 = 86_400.0;
+
 /// `agir bench envs`.
 pub fn envs(envs: &[String], seconds: f64, json: bool) -> Result<ExitCode> {
     ensure!(
-        seconds > 0.0 && seconds.is_finite(),
-        "--seconds must be a positive number, got {seconds}"
+        seconds > 0.0 && seconds <= MAX_SECONDS,
+        "--seconds must be a number of seconds above 0 and at most {MAX_SECONDS} (a day), got \
+         {seconds}"
     );
     let ids = resolve(envs)?;
     if !json {

@@ -34,6 +34,9 @@ pub fn run(id: &str, seed: u64, steps: Option<u32>, out: &Path, tile: usize) -> 
     env.reset(seed, &mut obs);
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let steps = steps.unwrap_or(if gif { 64 } else { 0 });
+    if gif && steps > 1000 {
+        eprintln!("rendering up to {steps} steps into {}...", out.display());
+    }
     let mut frames = vec![render_world(env.world(), tile, true)];
     for _ in 0..steps {
         let a: u32 = rng.random_range(0..7);

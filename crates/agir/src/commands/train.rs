@@ -42,7 +42,8 @@ pub fn train_cmd(
     resume: bool,
 ) -> Result<ExitCode> {
     let (stem, text) = presets::read(preset)?;
-    let mut cfg = RunConfig::from_toml(&apply_sets(&text, sets)?)?;
+    let mut cfg = RunConfig::from_toml(&apply_sets(&text, sets)?)
+        .map_err(|e| presets::annotate(e, preset))?;
     if let Some(s) = seed {
         cfg.set_seed(s);
     }
@@ -56,6 +57,7 @@ pub fn train_cmd(
 
 /// `agir eval RUN [--episodes N]`: episodes with the run's checkpoint.
 pub fn eval_cmd(run: &Path, episodes: u64) -> Result<ExitCode> {
+    eprintln!("evaluating {}: {episodes} episodes...", run.display());
     print_report(&algorithms::eval(run, episodes)?);
     Ok(ExitCode::SUCCESS)
 }
