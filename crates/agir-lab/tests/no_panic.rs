@@ -1,0 +1,76 @@
+//! No preset, run config or checkpoint file panics the library: arbitrary bytes and mutations
+//! of the shipped presets are read as configs, and arbitrary checkpoint manifests and loop
+//! states are verified and read, each ending in a value or an error.
+
+use agir_lab::presets::{self, PRESETS};
+use agir_lab::RunConfig;
+use proptest::prelude::*;
+
+/// A shipped preset with one line replaced, removed or duplicated, or bytes spliced in.
+fn mutated_preset() -> impl Strategy<Value = String> {
+    (
+        0..PRESETS.len(),
+        any::<prop::sample::Index>(),
+        0u8..4,
+        "[ -~\n]{0,40}",
+    )
+        .prop_map(|(p, at, how, junk)| {
+            let mut lines: Vec<String> = PRESETS[p].text.lines().map(String::from).collect();
+            let i = at.index(lines.len().max(1));
+            match how {
+                0 if !lines.is_empty() => lines[i] = junk,
+                1 if !lines.is_empty() => {
+                    lines.remove(i);
+                }
+                2 if !lines.is_empty() => {
+                    let l = lines[i].clone();
+                    lines.insert(i, l);
+                }
+                _ => lines.insert(i.min(lines.len()), junk),
+            }
+            lines.join("\n")
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_text_is_a_config_or_an_error(text in "\\PC{0,200}") {
+        let _ = RunConfig::from_toml(&text).map(|c| c.check());
+        let _ = presets::apply_sets(&text, &["a.b=1".into()]);
+    }
+
+    #[test]
+    fn mutated_presets_are_configs_or_errors(text in mutated_preset()) {
+        if let Ok(cfg) = RunConfig::from_toml(&text) {
+            let _ = cfg.check();
+        }
+    }
+
+    #[test]
+    fn arbitrary_overrides_are_applied_or_refused(key in "[a-z_.]{0,12}", value in "\\PC{0,12}") {
+        let text = presets::shipped("impala-dowham").unwrap().text;
+        let _ = presets::apply_sets(text, &[format!("{key}={value}")])
+            .and_then(|t| RunConfig::from_toml(&t));
+    }
+
+    #[test]
+    fn arbitrary_checkpoint_files_are_verified_or_refused(
+        manifest in proptest::collection::vec(any::<u8>(), 0..64),
+        state in proptest::collection::vec(any::<u8>(), 0..64),
+        json in "\\{(\"[a-z.]{0,8}\": ?[0-9]{0,10}, ?){0,3}\\}",
+    ) {
+        let dir = std::env::temp_dir()
+            .join(format!("agir-ckpt-fuzz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (name, bytes) in [("checksums.json", manifest.clone()), ("loop.json", state)] {
+            std::fs::write(dir.join(name), bytes).unwrap();
+        }
+        let _ = agir_learn::checkpoint::verify_dir(&dir);
+        std::fs::write(dir.join("checksums.json"), json.as_bytes()).unwrap();
+        let _ = agir_learn::checkpoint::verify_dir(&dir);
+        let _: Result<serde_json::Value, _> =
+            agir_learn::checkpoint::read_json(&dir.join("loop.json"));
+    }
+}
