@@ -15,6 +15,8 @@
 //! - [`losses`]: Huber, MSE, masked BCE and the frontier loss of DQN-F.
 //! - [`nn`]: networks on burn's `flex` CPU backend (MiniGrid encoder, MLP, dueling head).
 //! - [`optim`]: RMSprop and Adam, learning-rate schedules, global-norm gradient clipping.
+//! - [`rollout`]: the actor that steps environments with batched inference into unrolls,
+//!   shared by IMPALA and PPO.
 //! - [`returns`]: V-trace (IMPALA) and GAE as pure functions over time-indexed slices.
 //! - [`replay`]: experience replay, uniform and prioritised (sum-tree), n-step returns, frame
 //!   stacks stored without duplicated frames.
@@ -39,4 +41,5 @@ pub mod ppo;
 pub mod progress;
 pub mod replay;
 pub mod returns;
+pub mod rollout;
 pub mod tensorboard;

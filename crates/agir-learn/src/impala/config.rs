@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::network::NetworkConfig;
 use crate::intrinsic::IntrinsicConfig;
+use crate::nn::NetworkConfig;
 use crate::optim::OptimizerConfig;
 
 /// How rewards are clipped before the return computation.

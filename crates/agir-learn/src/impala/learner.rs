@@ -16,13 +16,13 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
-use super::actor::{mask_bias, score_intrinsic, stack_states, Unroll};
 use super::config::{ImpalaConfig, RewardClip};
-use super::network::PolicyNet;
 use crate::intrinsic::IntrinsicReward;
+use crate::nn::PolicyNet;
 use crate::nn::{cpu, seeded, to_vec};
 use crate::optim::clip_global_norm;
 use crate::returns::{vtrace, VtraceClip};
+use crate::rollout::{mask_bias, score_intrinsic, stack_states, Unroll};
 
 /// What one learner step measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -256,8 +256,7 @@ impl Learner {
             m.save(dir)?;
         }
         let json = serde_json::json!({"steps": self.steps, "frames": self.frames});
-        crate::atomic::write_atomic(dir.join("learner.json"), json.to_string().as_bytes())
-            .map_err(|e| e.to_string())
+        crate::atomic::write_atomic_at(dir.join("learner.json"), json.to_string().as_bytes())
     }
 
     /// Restores what [`Learner::save`] wrote, into a learner built with the same config.

@@ -22,14 +22,14 @@ use std::time::Instant;
 use agir_core::{Env, FullState};
 use serde::{Deserialize, Serialize};
 
-use super::actor::{Actor, EpisodeStats, Tally, Unroll, Visits};
 use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
-use super::network::PolicyNet;
 use crate::checkpoint::write_json;
 use crate::intrinsic::IntrinsicReward;
 use crate::metrics::MetricsWriter;
+use crate::nn::PolicyNet;
 use crate::progress::{Progress, ProgressMode};
+use crate::rollout::{Actor, EpisodeStats, Tally, Unroll, Visits};
 
 /// The metric columns of an IMPALA run, in file order.
 pub const COLUMNS: [&str; 17] = [
@@ -254,8 +254,7 @@ where
     }
     if let Some(d) = opts.run_dir {
         std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
-        crate::atomic::write_atomic(d.join("config.toml"), cfg.to_toml().as_bytes())
-            .map_err(|e| e.to_string())?;
+        crate::atomic::write_atomic_at(d.join("config.toml"), cfg.to_toml().as_bytes())?;
     }
     let mut metrics = match opts.run_dir {
         Some(d) if state.resumes > 0 => {

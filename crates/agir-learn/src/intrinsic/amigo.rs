@@ -34,8 +34,8 @@ use serde::{Deserialize, Serialize};
 
 use super::nets;
 use super::{IntrinsicError, IntrinsicReward, TransitionBatch};
-use crate::impala::sample;
 use crate::nn::{cpu, seeded, to_vec, GRID_SCALE};
+use crate::rollout::sample;
 
 /// AMIGo's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

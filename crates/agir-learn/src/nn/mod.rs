@@ -1,10 +1,12 @@
 //! Networks on burn's `flex` CPU backend: the MiniGrid convolutional encoders (DQN's and the
-//! RIDE/TorchBeast torso), MLP and dueling heads, and the helpers that turn environment observations into tensors.
+//! RIDE/TorchBeast torso), the actor-critic of IMPALA and PPO ([`PolicyNet`]), MLP and dueling
+//! heads, and the helpers that turn environment observations into tensors.
 
 mod attention;
 mod encoder;
 mod heads;
 mod minigrid;
+mod policy;
 mod recurrent;
 
 pub use attention::{AttentionPooling, AttentionPoolingConfig};
@@ -14,6 +16,7 @@ pub use burn::nn::{Embedding, EmbeddingConfig};
 pub use encoder::{GridEncoder, GridEncoderConfig};
 pub use heads::{DuelingHead, Mlp, MlpConfig, QHead};
 pub use minigrid::{MinigridConv, MinigridConvConfig};
+pub use policy::{CoreState, NetworkConfig, PolicyNet, PolicyOutput};
 pub use recurrent::{
     reset_rows, GruCell, LstmCell, LstmState, RecurrentConfig, SequenceEncoder,
     SequenceEncoderConfig,

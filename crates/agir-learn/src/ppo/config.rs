@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::impala::NetworkConfig;
 use crate::intrinsic::IntrinsicConfig;
+use crate::nn::NetworkConfig;
 
 /// A PPO run with an optional intrinsic reward.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

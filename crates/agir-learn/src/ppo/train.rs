@@ -18,12 +18,12 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use super::config::PpoConfig;
-use crate::impala::{mask_bias, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll};
 use crate::metrics::MetricsWriter;
 use crate::nn::{cpu, seeded, to_vec};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
 use crate::progress::{Progress, ProgressMode};
 use crate::returns::gae;
+use crate::rollout::{mask_bias, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll};
 
 /// The metric columns of a PPO run, in file order.
 pub const COLUMNS: [&str; 13] = [

@@ -1,6 +1,8 @@
-//! The IMPALA actor (Espeholt et al. 2018, sec. 3): a vector of environments stepped together,
-//! one batched inference per step with a copy of the learner's policy, producing unrolls of T
-//! steps per environment together with the behaviour policy's log-probabilities.
+//! Rollouts, shared by the policy-gradient learners (IMPALA, PPO): the [`Actor`] of IMPALA
+//! (Espeholt et al. 2018, sec. 3), a vector of environments stepped together with one batched
+//! inference per step by a copy of the learner's policy, producing [`Unroll`]s of T steps per
+//! environment with the behaviour policy's log-probabilities; and what learners do with unrolls
+//! (intrinsic scoring, action-mask biases, stacked recurrent states).
 
 use agir_core::seed::{episode_seed, splitmix64};
 use agir_core::Env;
@@ -9,12 +11,12 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::network::{CoreState, PolicyNet};
 use crate::intrinsic::{
     EpisodicCounts, FullState, IntrinsicLosses, IntrinsicReward, TransitionBatch,
 };
 use crate::nn::LstmState;
 use crate::nn::{cpu, to_vec};
+use crate::nn::{CoreState, PolicyNet};
 
 /// T steps of one environment, as the learner consumes them. Time index `t` in `0..T` for
 /// steps, `0..=T` for observations.
