@@ -515,6 +515,8 @@ fn repro_dowham_rejects_unknown_methods_and_environments() {
         err.contains("--env") && err.contains("unknown environment"),
         "{err}"
     );
+    // Refused options leave nothing behind (the default --out is runs/repro).
+    assert!(!std::path::Path::new("runs/repro").exists());
     let o = agir(&["analyse", "exploration", "/nonexistent-run"]);
     assert_eq!(o.status.code(), Some(2));
     let o = agir(&["repro", "dqn-f-grid", "--frames", "10"]);

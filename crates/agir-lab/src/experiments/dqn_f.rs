@@ -82,6 +82,16 @@ impl Experiment for DqnF {
                     ..cfg.clone()
                 };
                 let dir = self.out.join(key).join(format!("seed{seed}"));
+                if dir.join("metrics.csv").exists() {
+                    // `agir repro` has no --resume: say what it does take.
+                    return Err(LabError::RunDir(format!(
+                        "{} already holds this experiment's runs ({} exists): give another \
+                         --out, or remove {} to run it again",
+                        self.out.display(),
+                        dir.display(),
+                        self.out.display()
+                    )));
+                }
                 runs.push(RunSpec {
                     method: m,
                     seed,

@@ -69,8 +69,9 @@ pub fn run<X: Experiment>(exp: &X, jobs: usize) -> Result<Vec<String>, LabError>
             "--jobs must be at least 1 (runs trained at the same time)".into(),
         ));
     }
-    let _lock = crate::run_dir::DirLock::acquire(exp.out())?;
+    // Every run is built and checked first: a bad option creates no directory.
     let specs = exp.runs()?;
+    let _lock = crate::run_dir::DirLock::acquire(exp.out())?;
     let n = specs.len();
     let queue = Mutex::new(specs.into_iter().enumerate());
     let done: Mutex<Vec<Finished<X>>> = Mutex::new(Vec::new());

@@ -245,11 +245,9 @@ impl DqnAgent {
         serde_json::to_writer(&mut gz, &self.buffer).map_err(|e| e.to_string())?;
         gz.flush().map_err(|e| e.to_string())?;
         let bytes = gz.finish().map_err(|e| e.to_string())?;
-        crate::atomic::write_atomic(dir.join("replay.json.gz"), &bytes)
-            .map_err(|e| e.to_string())?;
+        crate::atomic::write_atomic_at(dir.join("replay.json.gz"), &bytes)?;
         let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
-        crate::atomic::write_atomic(dir.join("agent.json"), state.to_string().as_bytes())
-            .map_err(|e| e.to_string())
+        crate::atomic::write_atomic_at(dir.join("agent.json"), state.to_string().as_bytes())
     }
 
     /// Restores a checkpoint written by [`DqnAgent::save_checkpoint`] into an agent built with the
@@ -279,7 +277,9 @@ impl DqnAgent {
         self.buffer =
             serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
                 .map_err(|e| format!("corrupt replay buffer: {e}"))?;
-        let text = std::fs::read_to_string(dir.join("agent.json")).map_err(|e| e.to_string())?;
+        let path = dir.join("agent.json");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let state: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
         self.grad_steps = state["grad_steps"]
             .as_u64()

@@ -189,7 +189,9 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
         (Some(c), true) if c.join("loop.json").exists() => {
             crate::checkpoint::verify_dir(c)?;
             agent.load_checkpoint(c)?;
-            let text = std::fs::read_to_string(c.join("loop.json")).map_err(|e| e.to_string())?;
+            let path = c.join("loop.json");
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
             Some(serde_json::from_str(&text).map_err(|e| format!("corrupt checkpoint: {e}"))?)
         }
         _ => None,
