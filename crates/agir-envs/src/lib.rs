@@ -10,6 +10,20 @@
 //! - [`params`]: the parameters of each family, as serde structs with their defaults;
 //! - [`registry`]: the ids, [`lookup`] with the closest ids on a typo, and [`make`].
 //!
+//! ```
+//! use agir_envs::{make, AnyEnv, EnvSpec};
+//!
+//! # fn main() -> Result<(), agir_envs::EnvError> {
+//! let spec = EnvSpec::new("MiniGrid-KeyCorridorS4R3-v0").with("rewardless", true);
+//! let AnyEnv::Rewardless(_env) = make(&spec)? else { unreachable!() };
+//! let maze = make(&EnvSpec::new("ForbiddenRooms-v0").with("zones", 3))?;
+//! assert_eq!(maze.action_space().cardinality(), Some(9));
+//! let game = make(&EnvSpec::new("TextWorld-v0").with("game_seed", 7))?;
+//! assert!(matches!(game, AnyEnv::Text(_)));
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! Like the crates below it, this one depends on nothing that learns.
 #![deny(missing_docs)]
 
