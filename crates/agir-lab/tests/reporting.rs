@@ -96,6 +96,24 @@ fn metrics_csv_has_declared_columns_and_one_row_per_log() {
 }
 
 #[test]
+fn a_run_logged_under_renamed_columns_resumes_under_the_new_names() {
+    let dir = scratch("renamed");
+    fs::write(
+        dir.join(METRICS_FILE),
+        "global_step,losses/pg,losses/baseline\n100,0.5,0.25\n200,0.4,0.2\n",
+    )
+    .unwrap();
+    let columns = ["global_step", "losses/policy_loss", "losses/value_loss"];
+    let mut w = MetricsWriter::resume(&dir, &columns, 100).unwrap();
+    w.row(300).set("losses/policy_loss", 0.3).write().unwrap();
+    let table = read_metrics(&dir).unwrap();
+    assert_eq!(table.columns, columns);
+    let (steps, policy) = table.xy("global_step", "losses/policy_loss").unwrap();
+    assert_eq!(steps, vec![100.0, 300.0]);
+    assert_eq!(policy, vec![0.5, 0.3]);
+}
+
+#[test]
 fn unknown_column_is_a_clear_error_and_writes_nothing() {
     let dir = scratch("unknown");
     let mut w = MetricsWriter::create(&dir, COLUMNS).unwrap();

@@ -26,6 +26,14 @@ use crate::tensorboard::EventWriter;
 /// Name of the metrics file inside a run directory.
 pub const METRICS_FILE: &str = "metrics.csv";
 
+/// Columns renamed since runs were first written, `(old, new)`: a run resumed from a file with
+/// an old name gets the new one (IMPALA's `losses/pg` and `losses/baseline` became the keys PPO
+/// uses for the same concepts).
+pub const RENAMED: [(&str, &str); 2] = [
+    ("losses/pg", "losses/policy_loss"),
+    ("losses/baseline", "losses/value_loss"),
+];
+
 /// The column every metrics file has: the environment step the row was logged at. Resuming
 /// relies on it.
 pub const GLOBAL_STEP: &str = "global_step";
@@ -203,7 +211,12 @@ impl MetricsWriter {
         if !path.exists() {
             return Self::create(run_dir, columns);
         }
-        let table = read_metrics(&path)?;
+        let mut table = read_metrics(&path)?;
+        for c in &mut table.columns {
+            if let Some((_, new)) = RENAMED.iter().find(|(old, _)| old == c) {
+                *c = new.to_string();
+            }
+        }
         if table.columns != columns {
             return Err(MetricsError::ColumnMismatch {
                 path,

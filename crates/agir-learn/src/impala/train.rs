@@ -31,7 +31,9 @@ use crate::nn::PolicyNet;
 use crate::progress::{Progress, ProgressMode};
 use crate::rollout::{Actor, EpisodeStats, Tally, Unroll, Visits};
 
-/// The metric columns of an IMPALA run, in file order.
+/// The metric columns of an IMPALA run, in file order. The keys IMPALA shares with PPO
+/// (`charts/episodic_return`, `losses/policy_loss`, `losses/value_loss`, `losses/entropy`,
+/// `losses/grad_norm`, ...) are one name per concept, CleanRL's.
 pub const COLUMNS: [&str; 17] = [
     "global_step",
     "frames",
@@ -44,8 +46,8 @@ pub const COLUMNS: [&str; 17] = [
     "charts/intrinsic_reward",
     "charts/extrinsic_reward",
     "charts/policy_lag",
-    "losses/pg",
-    "losses/baseline",
+    "losses/policy_loss",
+    "losses/value_loss",
     "losses/entropy",
     "losses/grad_norm",
     "losses/intrinsic_forward",
@@ -408,8 +410,8 @@ where
                         .set("charts/intrinsic_reward", f64::from(stats.intrinsic))
                         .set("charts/extrinsic_reward", f64::from(stats.extrinsic))
                         .set("charts/policy_lag", f64::from(stats.policy_lag))
-                        .set("losses/pg", f64::from(stats.pg))
-                        .set("losses/baseline", f64::from(stats.baseline))
+                        .set("losses/policy_loss", f64::from(stats.pg))
+                        .set("losses/value_loss", f64::from(stats.baseline))
                         .set("losses/entropy", f64::from(stats.entropy))
                         .set("losses/grad_norm", f64::from(stats.grad_norm))
                         .set_opt(
