@@ -229,7 +229,29 @@ pub fn annotate(e: LabError, path: &Path) -> LabError {
     });
     match key.and_then(|k| locate(path, &k).map(|at| (k, at))) {
         Some((k, (file, line))) => {
-            LabError::Preset(format!("{text}\n`{k}` is set at {file} line {line}"))
+            // The parser's excerpt shows the resolved TOML, not the user's file: drop it.
+            let excerpt = |l: &str| {
+                let t = l.trim_start();
+                t.starts_with('|')
+                    || t.split_once(" |")
+                        .is_some_and(|(n, _)| n.parse::<u32>().is_ok())
+            };
+            let what: Vec<&str> = text.lines().filter(|l| !excerpt(l)).collect();
+            let what = what
+                .join("\n")
+                .replace(" TOML parse error at line", " at line")
+                .split(" at line")
+                .next()
+                .unwrap_or_default()
+                .to_string();
+            let rest: Vec<&str> = text
+                .lines()
+                .filter(|l| !excerpt(l) && !l.contains("TOML parse error"))
+                .collect();
+            LabError::Preset(format!(
+                "{what} {file} line {line} (`{k}`): {}",
+                rest.join("\n").trim()
+            ))
         }
         None => e,
     }
