@@ -354,9 +354,9 @@ pub fn train_dqn(
 }
 
 /// Evaluates the run in `dir` from its checkpoint over `episodes` episodes (seeds apart from
-/// training's): DQN greedily (success rate, forbidden actions per episode), IMPALA by sampling
-/// its policy as its actors do (return, success rate), on the task's own environment (an
-/// AMIGo student without its teacher's goals).
+/// training's): DQN greedily (success rate, forbidden actions per episode), IMPALA and PPO by
+/// sampling their policy as their actors do (return, success rate), on the task's own
+/// environment (an AMIGo student without its teacher's goals).
 pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
     if episodes == 0 {
         return Err(LabError::Config("--episodes must be at least 1".into()));
@@ -376,12 +376,13 @@ pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
         Algorithm::Dqn => dir.join("q.safetensors"),
         _ => checkpoint.join("loop.json"),
     };
+    // PPO saves its policy when training ends; IMPALA at every checkpoint.
     if !saved.exists() {
         return Err(LabError::RunDir(format!(
             "{} has no trained network to evaluate{}",
             dir.display(),
             match cfg.algorithm() {
-                Algorithm::Ppo => " (PPO runs keep none yet)",
+                Algorithm::Ppo => " yet: PPO writes it when training ends",
                 Algorithm::Dqn => " yet: DQN writes it when training ends",
                 Algorithm::Impala => " yet: train it until its first checkpoint",
             }
@@ -390,7 +391,7 @@ pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
     match &cfg {
         RunConfig::Dqn(c) => eval_dqn(c, dir, episodes),
         RunConfig::Impala(c) => eval_impala(c, &checkpoint, episodes),
-        RunConfig::Ppo(_) => Err(LabError::RunDir("PPO runs keep no checkpoint yet".into())),
+        RunConfig::Ppo(c) => eval_ppo(c, &checkpoint, episodes),
     }
 }
 
@@ -445,10 +446,51 @@ fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<R
     agir_learn::checkpoint::verify_dir(checkpoint).map_err(LabError::RunDir)?;
     learner.load(checkpoint).map_err(LabError::Run)?;
     let net = learner.policy();
+    let run = Sampled {
+        env: &cfg.env,
+        rewardless: cfg.rewardless,
+        seed: cfg.seed,
+        unroll_length: cfg.unroll_length,
+        version: learner.steps(),
+    };
+    sample_episodes(&run, &net, episodes)
+}
+
+fn eval_ppo(cfg: &PpoConfig, checkpoint: &Path, episodes: u64) -> Result<Report, LabError> {
+    let probe = envs::grid_env(&cfg.env)?;
+    let view = probe.observation_space().shape[0];
+    let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
+    let net =
+        agir_learn::ppo::load_policy(cfg, checkpoint, view, actions).map_err(LabError::RunDir)?;
+    let run = Sampled {
+        env: &cfg.env,
+        rewardless: cfg.rewardless,
+        seed: cfg.seed,
+        unroll_length: cfg.num_steps,
+        version: 0,
+    };
+    sample_episodes(&run, &net, episodes)
+}
+
+/// What sampling episodes from a trained policy needs to know of its run.
+struct Sampled<'a> {
+    env: &'a str,
+    rewardless: bool,
+    seed: u64,
+    unroll_length: usize,
+    version: u64,
+}
+
+/// Plays `episodes` episodes of the run's environment by sampling `net`, as the actors do.
+fn sample_episodes(
+    run: &Sampled<'_>,
+    net: &agir_learn::nn::PolicyNet,
+    episodes: u64,
+) -> Result<Report, LabError> {
     // Episodes numbered far above any training episode, on their own sampling stream.
     let copies = episodes.min(16) as usize;
     let first_episode = 1 << 40;
-    let seed = cfg.seed ^ 0xE7A1;
+    let seed = run.seed ^ 0xE7A1;
     let mut finished = Vec::new();
     let play = |finished: &mut Vec<impala::EpisodeStats>| -> Result<(), LabError> {
         macro_rules! run_actor {
@@ -459,16 +501,16 @@ fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<R
                 let mut actor = impala::Actor::new(envs, 0, first_episode, seed, u64::MAX);
                 while (finished.len() as u64) < episodes {
                     let (_, done) = actor
-                        .unroll(&net, learner.steps(), cfg.unroll_length)
+                        .unroll(net, run.version, run.unroll_length)
                         .map_err(LabError::Run)?;
                     finished.extend(done);
                 }
             }};
         }
-        if cfg.rewardless {
-            run_actor!(envs::grid_env(&cfg.env).map(|e| e.rewardless()));
+        if run.rewardless {
+            run_actor!(envs::grid_env(run.env).map(|e| e.rewardless()));
         } else {
-            run_actor!(envs::grid_env(&cfg.env));
+            run_actor!(envs::grid_env(run.env));
         }
         Ok(())
     };

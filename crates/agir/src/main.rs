@@ -96,7 +96,7 @@ enum Command {
         resume: bool,
     },
     /// Evaluate a run's checkpoint: DQN greedily (success rate, forbidden actions per
-    /// episode), IMPALA by sampling its policy (return, success rate).
+    /// episode), IMPALA and PPO by sampling their policy (return, success rate).
     Eval {
         /// The run directory.
         run: PathBuf,

@@ -607,8 +607,9 @@ fn impala_and_ppo_presets_train_and_impala_runs_evaluate() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(stdout(&o).contains("algorithm ppo"));
-    let o = agir(&["eval", dir.to_str().unwrap()]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("PPO runs keep none yet"));
+    let o = agir(&["eval", dir.to_str().unwrap(), "--episodes", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout(&o).contains("episodes 2"), "{}", stdout(&o));
     let o = agir(&["train", "impala-none", "--set", "env=\"MiniGrid-Nope\""]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

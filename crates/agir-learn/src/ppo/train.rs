@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::PpoConfig;
 use crate::metrics::MetricsWriter;
-use crate::nn::{cpu, seeded, to_vec};
+use crate::nn::{cpu, seeded, to_vec, PolicyNet};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
 use crate::progress::{Progress, ProgressMode};
 use crate::returns::gae;
@@ -332,5 +332,38 @@ where
     }
     bar.finish();
     out.sps = out.frames as f64 / start.elapsed().as_secs_f64().max(1e-9);
+    if let Some(d) = run_dir {
+        // The trained policy, for `agir eval` (PPO runs do not resume yet).
+        let state = serde_json::json!({ "frames": out.frames });
+        crate::checkpoint::write_dir_atomic(&d.join("checkpoint"), &state, |tmp| {
+            std::fs::create_dir_all(tmp)
+                .map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+            net.valid()
+                .save_file(tmp.join(POLICY_FILE))
+                .map_err(|e| format!("cannot save the policy: {e:?}"))
+        })?;
+    }
     Ok(out)
+}
+
+/// The trained policy's file in a PPO run's `checkpoint/`.
+pub const POLICY_FILE: &str = "policy.bpk";
+
+/// The policy a PPO run saved in `checkpoint` (the run's `checkpoint/` directory), for
+/// `view x view x 3` observations and `actions` actions.
+pub fn load_policy(
+    cfg: &PpoConfig,
+    checkpoint: &Path,
+    view: usize,
+    actions: usize,
+) -> Result<PolicyNet, String> {
+    crate::checkpoint::verify_dir(checkpoint)?;
+    let net = cfg.network.init(view, actions, &cpu(false));
+    net.try_load_file(checkpoint.join(POLICY_FILE))
+        .map_err(|e| {
+            format!(
+                "cannot load {}: {e:?}",
+                checkpoint.join(POLICY_FILE).display()
+            )
+        })
 }
