@@ -17,12 +17,14 @@ pub enum LabError {
     #[error(transparent)]
     Env(#[from] agir_envs::EnvError),
     /// A file could not be read or written.
-    #[error("{}: {source}", .path.display())]
+    // The system's error is part of the message, not a `source`: a chain printer would repeat
+    // it.
+    #[error("{}: {cause}", .path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// What the system said.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A run directory cannot be used as asked (the message says what to do).
     #[error("{0}")]
@@ -43,10 +45,10 @@ pub enum LabError {
 
 impl LabError {
     /// An I/O error on `path`.
-    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> LabError {
+    pub fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> LabError {
         LabError::Io {
             path: path.into(),
-            source,
+            cause,
         }
     }
 }

@@ -439,6 +439,18 @@ fn main() -> ExitCode {
 
 /// Prints an error and returns the usage-error exit code.
 fn fail(e: anyhow::Error) -> ExitCode {
-    eprintln!("error: {e:#}");
+    // The chain of causes, each said once: many errors already quote their source in their
+    // own message ("cannot read PATH: No such file"), which `{:#}` would repeat.
+    let mut message = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !message.contains(&text) {
+            if !message.is_empty() {
+                message.push_str(": ");
+            }
+            message.push_str(&text);
+        }
+    }
+    eprintln!("error: {message}");
     ExitCode::from(2)
 }

@@ -17,9 +17,9 @@ pub fn run(id: &str, seed: u64, count: u64) -> Result<ExitCode> {
         env.generate(s)
             .with_context(|| format!("generating {id} with seed {s}"))?;
         let state = InitialState::from_world(env.world());
-        serde_json::to_writer(&mut out, &state)?;
-        writeln!(out)?;
+        serde_json::to_writer(&mut out, &state).context("writing to standard output")?;
+        writeln!(out).context("writing to standard output")?;
     }
-    out.flush()?;
+    out.flush().context("writing to standard output")?;
     Ok(ExitCode::SUCCESS)
 }
