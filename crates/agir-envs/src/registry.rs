@@ -285,6 +285,30 @@ mod tests {
     }
 
     #[test]
+    fn each_familys_parameter_list_is_what_its_struct_accepts() {
+        let keys = |v: serde_json::Value| {
+            let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+            k.sort();
+            k
+        };
+        for (family, defaults) in [
+            (Family::Grid, serde_json::to_value(GridParams::default())),
+            (
+                Family::ForbiddenRooms,
+                serde_json::to_value(ForbiddenRoomsParams::default()),
+            ),
+            (
+                Family::Text,
+                serde_json::to_value(TextGameParams::default()),
+            ),
+        ] {
+            let mut listed: Vec<String> = family.params().iter().map(|s| s.to_string()).collect();
+            listed.sort();
+            assert_eq!(listed, keys(defaults.unwrap()), "{family:?}");
+        }
+    }
+
+    #[test]
     fn aliases_prefixes_and_typos() {
         assert_eq!(lookup("forbidden-rooms").unwrap().id, FORBIDDEN_ROOMS);
         assert_eq!(lookup("text").unwrap().id, TEXT_WORLD);

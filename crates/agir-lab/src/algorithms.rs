@@ -203,14 +203,14 @@ pub fn train(
     progress: ProgressMode,
     resume: bool,
 ) -> Result<Report, LabError> {
+    if let RunConfig::Dqn(c) = cfg {
+        return train_dqn_run(c, dir, progress, resume).map(|o| dqn_report(&o));
+    }
     cfg.check()?;
     let _lock = run_dir::DirLock::acquire(dir)?;
     let same = |saved: &str| RunConfig::from_toml(saved).map(|s| &s == cfg);
     let report = match cfg {
-        RunConfig::Dqn(c) => {
-            let start = run_dir::prepare(dir, &c.to_toml(), resume, same, "loop.json")?;
-            return train_dqn(c, dir, progress, start).map(|o| dqn_report(&o));
-        }
+        RunConfig::Dqn(_) => unreachable!("DQN runs returned above"),
         RunConfig::Impala(c) => {
             let start = run_dir::prepare(dir, &c.to_toml(), resume, same, "loop.json")?;
             let opts = impala::RunOptions {
@@ -259,7 +259,7 @@ pub fn train(
 }
 
 /// Counts (frames, steps, episodes) are integers in `result.json`; the rest are numbers.
-const COUNTS: [&str; 4] = ["frames", "grad_steps", "eval_episodes", "episodes"];
+pub const COUNTS: [&str; 4] = ["frames", "grad_steps", "eval_episodes", "episodes"];
 
 /// A report as a JSON object.
 pub fn report_json(report: &Report) -> serde_json::Map<String, serde_json::Value> {
@@ -345,8 +345,7 @@ pub fn train_dqn(
             cfg, &mut env, &mut probe, layout, opts,
         ))?
     } else {
-        let (mut env, mut probe) = (envs::dqn_grid_env(cfg)?, envs::dqn_grid_env(cfg)?);
-        run(dqn::train_agent_on(cfg, &mut env, &mut probe, opts))?
+        envs::train_dqn(cfg, opts)?
     };
     let result = report_json(&dqn_report(&out));
     run_dir::write_json(&dir.join("result.json"), &serde_json::Value::Object(result))?;
@@ -481,41 +480,44 @@ struct Sampled<'a> {
     version: u64,
 }
 
+/// The first `episodes` episodes an actor over copies of `make()` plays with `net`: episodes
+/// numbered far above any training episode, on their own sampling stream.
+fn play_sampled<E>(
+    run: &Sampled<'_>,
+    net: &agir_learn::nn::PolicyNet,
+    episodes: u64,
+    make: impl Fn() -> Result<E, LabError>,
+) -> Result<Vec<impala::EpisodeStats>, LabError>
+where
+    E: Env<Obs = u8, Action = u32> + agir_core::FullState,
+{
+    let copies = episodes.min(16) as usize;
+    let envs = (0..copies).map(|_| make()).collect::<Result<Vec<_>, _>>()?;
+    let mut actor = impala::Actor::new(envs, 0, 1 << 40, run.seed ^ 0xE7A1, u64::MAX);
+    let mut finished = Vec::new();
+    while (finished.len() as u64) < episodes {
+        let (_, done) = actor
+            .unroll(net, run.version, run.unroll_length)
+            .map_err(LabError::Run)?;
+        finished.extend(done);
+    }
+    finished.truncate(episodes as usize);
+    Ok(finished)
+}
+
 /// Plays `episodes` episodes of the run's environment by sampling `net`, as the actors do.
 fn sample_episodes(
     run: &Sampled<'_>,
     net: &agir_learn::nn::PolicyNet,
     episodes: u64,
 ) -> Result<Report, LabError> {
-    // Episodes numbered far above any training episode, on their own sampling stream.
-    let copies = episodes.min(16) as usize;
-    let first_episode = 1 << 40;
-    let seed = run.seed ^ 0xE7A1;
-    let mut finished = Vec::new();
-    let play = |finished: &mut Vec<impala::EpisodeStats>| -> Result<(), LabError> {
-        macro_rules! run_actor {
-            ($make:expr) => {{
-                let envs = (0..copies)
-                    .map(|_| $make)
-                    .collect::<Result<Vec<_>, LabError>>()?;
-                let mut actor = impala::Actor::new(envs, 0, first_episode, seed, u64::MAX);
-                while (finished.len() as u64) < episodes {
-                    let (_, done) = actor
-                        .unroll(net, run.version, run.unroll_length)
-                        .map_err(LabError::Run)?;
-                    finished.extend(done);
-                }
-            }};
-        }
-        if run.rewardless {
-            run_actor!(envs::grid_env(run.env).map(|e| e.rewardless()));
-        } else {
-            run_actor!(envs::grid_env(run.env));
-        }
-        Ok(())
+    let finished = if run.rewardless {
+        play_sampled(run, net, episodes, || {
+            envs::grid_env(run.env).map(|e| e.rewardless())
+        })?
+    } else {
+        play_sampled(run, net, episodes, || envs::grid_env(run.env))?
     };
-    play(&mut finished)?;
-    finished.truncate(episodes as usize);
     let n = finished.len().max(1) as f64;
     Ok(vec![
         ("episodes", finished.len() as f64),

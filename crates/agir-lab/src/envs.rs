@@ -70,16 +70,20 @@ pub fn train_impala(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOut
 /// batch_size` frames, so a budget that is not a multiple trains up to the next one. `None` when
 /// it is a multiple.
 pub fn impala_rounding(cfg: &ImpalaConfig) -> Option<String> {
+    let unit = format!("batches of {} x {}", cfg.unroll_length, cfg.batch_size);
     let batch = (cfg.unroll_length * cfg.batch_size) as u64;
-    let trained = cfg.total_frames.div_ceil(batch) * batch;
-    (trained != cfg.total_frames).then(|| {
+    rounding("IMPALA", &unit, batch, cfg.total_frames)
+}
+
+/// The note for a learner that consumes `batch` frames at a time (`unit` says how they are
+/// made) when `total` is not a multiple of it.
+fn rounding(learner: &str, unit: &str, batch: u64, total: u64) -> Option<String> {
+    let trained = total.div_ceil(batch) * batch;
+    (trained != total).then(|| {
         format!(
-            "note: IMPALA learns from batches of {} x {} = {batch} frames: total_frames = {} \
+            "note: {learner} learns from {unit} = {batch} frames: total_frames = {total} \
              trains {trained} frames ({} more)",
-            cfg.unroll_length,
-            cfg.batch_size,
-            cfg.total_frames,
-            trained - cfg.total_frames
+            trained - total
         )
     })
 }
@@ -92,14 +96,9 @@ pub fn train_ppo(
 ) -> Result<PpoOutcome, LabError> {
     cfg.validate().map_err(LabError::Config)?;
     grid_env(&cfg.env)?;
-    let rollout = cfg.rollout_frames();
-    let trained = cfg.total_frames.div_ceil(rollout) * rollout;
-    if trained != cfg.total_frames {
-        progress.stage(&format!(
-            "note: PPO learns from rollouts of {} x {} = {rollout} frames: total_frames = {} \
-             trains {trained} frames",
-            cfg.num_envs, cfg.num_steps, cfg.total_frames
-        ));
+    let unit = format!("rollouts of {} x {}", cfg.num_envs, cfg.num_steps);
+    if let Some(note) = rounding("PPO", &unit, cfg.rollout_frames(), cfg.total_frames) {
+        progress.stage(&note);
     }
     let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
     let r = if cfg.rewardless {

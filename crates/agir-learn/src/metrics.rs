@@ -321,10 +321,8 @@ impl MetricsWriter {
             .copied()
             .filter(|(name, _)| *name != GLOBAL_STEP)
             .collect();
-        let events = self.events.path().to_path_buf();
-        self.events
-            .scalars(step.max(0.0) as u64, &scalars)
-            .map_err(io_err("write", &events))
+        let written = self.events.scalars(step.max(0.0) as u64, &scalars);
+        written.map_err(io_err("write", self.events.path()))
     }
 
     /// A row to fill value by value, then [`Row::write`].

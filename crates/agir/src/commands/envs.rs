@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use agir_envs::{EnvSpec, Family};
+use agir_envs::EnvSpec;
 use anyhow::Result;
 
 /// Lists every registered environment (MiniGrid levels, ForbiddenRooms, text games) with its
@@ -12,11 +12,7 @@ pub fn run() -> Result<ExitCode> {
     let width = all.iter().map(|e| e.id.len()).max().unwrap_or(0);
     for e in &all {
         let env = agir_envs::make(&EnvSpec::new(e.id))?;
-        let params = match e.family {
-            // Every MiniGrid level takes the same two; say it once per line all the same.
-            Family::Grid => "params rewardless, view_size".to_string(),
-            f => format!("params {}", f.params().join(", ")),
-        };
+        let params = format!("params {}", e.family.params().join(", "));
         println!(
             "{:width$}  actions {}  observations {}  {params}  {}",
             e.id,

@@ -25,10 +25,10 @@ pub fn preset_text(name: &str) -> &'static str {
 
 fn print_report(report: &Report) {
     for (k, v) in report {
-        match *k {
-            "frames" | "grad_steps" | "episodes" | "eval_episodes" => println!("{k} {v:.0}"),
-            "sps" => println!("{k} {v:.0}"),
-            _ => println!("{k} {v:.3}"),
+        if algorithms::COUNTS.contains(k) || *k == "sps" {
+            println!("{k} {v:.0}");
+        } else {
+            println!("{k} {v:.3}");
         }
     }
 }
