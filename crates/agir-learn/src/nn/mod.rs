@@ -4,6 +4,7 @@
 
 mod attention;
 mod encoder;
+pub mod fused;
 mod heads;
 mod minigrid;
 mod policy;

@@ -1,10 +1,13 @@
-//! Recurrent cells with fused gate matmuls, their unrolls over sequences with episode resets,
-//! and an embedding + LSTM encoder of token sequences.
+//! Recurrent cells with fused gate matmuls, their unrolls over sequences with episode resets
+//! (one fused operation each, see [`fused`]), and an embedding + LSTM encoder of token
+//! sequences.
 
 use burn::module::Module;
 use burn::nn::{Embedding, EmbeddingConfig, Initializer, Linear, LinearConfig};
 use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Int, Tensor};
+
+use super::fused;
 
 /// Sizes of a recurrent cell ([`LstmCell`] or [`GruCell`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -185,7 +188,10 @@ impl LstmCell {
         self.unroll(xs, state, reset_mask, Some(valid))
     }
 
-    fn unroll(
+    /// [`forward_sequence_masked`](Self::forward_sequence_masked) composed from burn's tensor
+    /// ops step by step (a thousand small autodiff nodes for IMPALA's unroll): the reference
+    /// the fused operation is tested against.
+    pub fn forward_sequence_composed(
         &self,
         xs: Tensor<3>,
         mut state: LstmState,
@@ -208,6 +214,46 @@ impl LstmCell {
             outputs.push(state.h.clone());
         }
         (Tensor::stack(outputs, 1), state)
+    }
+
+    /// The unroll as one fused operation ([`fused::lstm_unroll`]): the input projections of
+    /// all steps in one matrix product, then the recurrence and its backward pass in one op.
+    fn unroll(
+        &self,
+        xs: Tensor<3>,
+        state: LstmState,
+        reset_mask: Option<Tensor<2>>,
+        valid: Option<Tensor<2>>,
+    ) -> (Tensor<3>, LstmState) {
+        let [batch, steps, _] = xs.dims();
+        let n = self.hidden_size;
+        let device = xs.device();
+        if steps == 0 {
+            return (Tensor::zeros([batch, 0, n], &device), state);
+        }
+        let gx = with_bias(self.input.forward(xs), &self.hidden);
+        let keep = keep_mask(reset_mask, [batch, steps], &device);
+        let valid = valid.unwrap_or_else(|| Tensor::ones([batch, steps], &device));
+        let out = fused::lstm_unroll(gx, state.h, state.c, self.hidden.weight.val(), keep, valid);
+        let h = step_of(&out, steps - 1);
+        let c = step_of(&out, steps);
+        (out.narrow(1, 0, steps), LstmState { h, c })
+    }
+}
+
+/// `gx` `[B, T, G]` plus the bias of the hidden projection (the fused LSTM adds `h W_h` alone).
+fn with_bias(gx: Tensor<3>, hidden: &Linear) -> Tensor<3> {
+    match &hidden.bias {
+        Some(b) => gx + b.val().unsqueeze_dim::<2>(0).unsqueeze_dim::<3>(0),
+        None => gx,
+    }
+}
+
+/// The keep factors `1 - reset` of a `[B, T]` reset mask (all ones without one).
+fn keep_mask(reset_mask: Option<Tensor<2>>, dims: [usize; 2], device: &Device) -> Tensor<2> {
+    match reset_mask {
+        Some(r) => r.neg().add_scalar(1.0),
+        None => Tensor::ones(dims, device),
     }
 }
 
@@ -255,8 +301,34 @@ impl GruCell {
     }
 
     /// Unrolls over `xs` `[B, T, in]` from `h`: the outputs `[B, T, H]` and the final hidden
-    /// state. Where `reset_mask` `[B, T]` is 1, the state is zeroed before step `t`.
+    /// state. Where `reset_mask` `[B, T]` is 1, the state is zeroed before step `t`. One fused
+    /// operation ([`fused::gru_unroll`]) after the input projections of all steps.
     pub fn forward_sequence(
+        &self,
+        xs: Tensor<3>,
+        h: Tensor<2>,
+        reset_mask: Option<Tensor<2>>,
+    ) -> (Tensor<3>, Tensor<2>) {
+        let [batch, steps, _] = xs.dims();
+        let n = self.hidden_size;
+        let device = xs.device();
+        if steps == 0 {
+            return (Tensor::zeros([batch, 0, n], &device), h);
+        }
+        let gx = self.input.forward(xs);
+        let keep = keep_mask(reset_mask, [batch, steps], &device);
+        let b_h = match &self.hidden.bias {
+            Some(b) => b.val(),
+            None => Tensor::zeros([3 * n], &device),
+        };
+        let out = fused::gru_unroll(gx, h, self.hidden.weight.val(), b_h, keep);
+        let last = step_of(&out, steps - 1);
+        (out, last)
+    }
+
+    /// [`forward_sequence`](Self::forward_sequence) composed from burn's tensor ops step by
+    /// step: the reference the fused operation is tested against.
+    pub fn forward_sequence_composed(
         &self,
         xs: Tensor<3>,
         mut h: Tensor<2>,
