@@ -364,10 +364,11 @@ mod layer_tests {
         let dqn = resolve(shipped("dqn-grid").unwrap().text, None, 0).unwrap();
         assert!(dqn_f.contains_key("frontier") && !dqn.contains_key("frontier"));
         assert_eq!(dqn_f["env"], dqn["env"]);
-        let ride = resolve(shipped("impala-ride").unwrap().text, None, 0).unwrap();
-        assert_eq!(ride["entropy_cost"].as_float(), Some(0.001));
-        assert_eq!(ride["network"]["width"].as_integer(), Some(128));
-        assert_eq!(ride["algorithm"].as_str(), Some("impala"));
+        // COUNT's entropy cost (1e-3) overrides the base's 5e-4.
+        let count = resolve(shipped("impala-count").unwrap().text, None, 0).unwrap();
+        assert_eq!(count["entropy_cost"].as_float(), Some(0.001));
+        assert_eq!(count["network"]["width"].as_integer(), Some(128));
+        assert_eq!(count["algorithm"].as_str(), Some("impala"));
     }
 
     #[test]
@@ -413,7 +414,7 @@ mod layer_tests {
         );
         // A key of the shipped base is found there.
         assert_eq!(
-            locate(&path, "queue"),
+            locate(&path, "policy_lag"),
             Some(("experiments/impala-none.toml".into(), 16))
         );
     }

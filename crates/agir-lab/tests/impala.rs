@@ -118,7 +118,6 @@ fn actor_threads_feed_the_learner_and_the_lag_is_logged() {
     let cfg = ImpalaConfig {
         actors: 2,
         envs_per_actor: 4,
-        queue: 8,
         ..small("MiniGrid-Empty-5x5-v0", 6_000)
     };
     let out = train(
@@ -140,6 +139,73 @@ fn actor_threads_feed_the_learner_and_the_lag_is_logged() {
         out.mean_policy_lag
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn actor_threads_give_one_run_per_seed_whatever_the_timing() {
+    let _serial = serial();
+    let cfg = ImpalaConfig {
+        actors: 2,
+        envs_per_actor: 4,
+        policy_lag: 1,
+        ..small("MiniGrid-Empty-5x5-v0", 4_000)
+    };
+    let a = train(&cfg, quiet()).unwrap();
+    // Load the machine differently the second time: a busy thread beside the run.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let busy = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut x = 0u64;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
+            x
+        })
+    };
+    let b = train(&cfg, quiet()).unwrap();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let _ = busy.join();
+    assert_eq!(a.curve, b.curve);
+    assert_eq!(a.last, b.last);
+    assert_eq!(a.episodes, b.episodes);
+    // Batch k plays the parameters after step k - 1 (the first two the initial ones).
+    let steps = a.steps as f64;
+    assert!(
+        (a.mean_policy_lag - (steps - 1.0) / steps).abs() < 1e-9,
+        "mean lag {} over {steps} steps",
+        a.mean_policy_lag
+    );
+    let lag2 = train(
+        &ImpalaConfig {
+            policy_lag: 2,
+            ..cfg.clone()
+        },
+        quiet(),
+    )
+    .unwrap();
+    assert!(lag2.mean_policy_lag > a.mean_policy_lag);
+}
+
+#[test]
+fn a_batch_must_be_one_unroll_of_every_actor() {
+    let cfg = ImpalaConfig {
+        actors: 2,
+        envs_per_actor: 3,
+        ..small("MiniGrid-Empty-5x5-v0", 4_000)
+    };
+    let e = cfg.validate().unwrap_err();
+    assert!(
+        e.contains("envs_per_actor") && e.contains("batch_size = 8"),
+        "{e}"
+    );
+    let lag0 = ImpalaConfig {
+        actors: 2,
+        envs_per_actor: 4,
+        policy_lag: 0,
+        ..small("MiniGrid-Empty-5x5-v0", 4_000)
+    };
+    assert!(lag0.validate().unwrap_err().contains("policy_lag"));
 }
 
 #[test]
@@ -330,7 +396,8 @@ fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
         ("dowham", 0.05, 5e-4),
         ("count", 0.005, 1e-3),
         ("rnd", 0.1, 1e-4),
-        ("ride", 0.5, 1e-3),
+        // RIDE's README commands for MultiRoom-N7-S4 and KeyCorridorS3R3.
+        ("ride", 0.1, 5e-4),
         ("amigo", 1.0, 5e-4),
     ];
     for (method, beta, entropy) in want {
@@ -343,5 +410,9 @@ fn the_shipped_presets_parse_and_carry_the_reference_coefficients() {
         assert!((cfg.intrinsic.coef() - beta).abs() < 1e-9, "{method}");
         assert!((cfg.entropy_cost - entropy).abs() < 1e-9, "{method}");
         assert_eq!(cfg.decay_frames(), 100_000_000);
+        assert_eq!(
+            cfg.loss_reduction,
+            agir_learn::impala::LossReduction::SumTimeMeanBatch
+        );
     }
 }

@@ -19,6 +19,19 @@ pub enum RewardClip {
     None,
 }
 
+/// How the per-step losses of a batch are reduced to one number.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LossReduction {
+    /// Summed over time, averaged over the batch: `torch.sum(torch.mean(x, dim=1))` in the
+    /// losses of RIDE, the DoWhaM fork and AMIGo, which the thesis' runs used.
+    #[default]
+    SumTimeMeanBatch,
+    /// Summed over time and batch, as TorchBeast's `monobeast.py` (the gradient is `B` times
+    /// larger, so the global-norm clip binds `B` times earlier).
+    Sum,
+}
+
 /// An IMPALA run (Espeholt et al. 2018) with an optional intrinsic reward.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -40,13 +53,17 @@ pub struct ImpalaConfig {
     pub unroll_length: usize,
     /// Unrolls per learner batch (B).
     pub batch_size: usize,
-    /// Actor threads; 0 runs actor and learner in turn on the calling thread (no policy lag,
-    /// bit-for-bit reproducible).
+    /// Actor threads; 0 runs actor and learner in turn on the calling thread (no policy lag).
+    /// Every learner batch is one unroll of every actor's environments, so
+    /// `max(actors, 1) * envs_per_actor` must equal `batch_size`.
     pub actors: usize,
     /// Environments each actor steps together with one batched inference.
     pub envs_per_actor: usize,
-    /// Unrolls that may wait for the learner (back-pressure bounds the policy lag).
-    pub queue: usize,
+    /// With actor threads, the learner steps between the parameters that played a batch and
+    /// the step that learns from it (1: the actors play the next batch while the learner learns
+    /// this one). Fixed rather than left to thread timing, so a seed and a thread count give
+    /// one run; V-trace corrects the lag.
+    pub policy_lag: u64,
     /// The discount gamma.
     pub discount: f32,
     /// Weight of the baseline (value) loss.
@@ -61,6 +78,8 @@ pub struct ImpalaConfig {
     pub optimizer: OptimizerConfig,
     /// Global-norm gradient clipping (40).
     pub grad_clip: f32,
+    /// How the losses are reduced over time and batch.
+    pub loss_reduction: LossReduction,
     /// Reward clipping.
     pub reward_clip: RewardClip,
     /// V-trace's rho-bar and c-bar (1).
@@ -89,7 +108,7 @@ impl Default for ImpalaConfig {
             // Two cores: one actor thread stepping many environments beats many actors.
             actors: 1,
             envs_per_actor: 32,
-            queue: 64,
+            policy_lag: 1,
             discount: 0.99,
             baseline_cost: 0.5,
             entropy_cost: 5e-4,
@@ -99,6 +118,7 @@ impl Default for ImpalaConfig {
                 ..OptimizerConfig::default()
             },
             grad_clip: 40.0,
+            loss_reduction: LossReduction::SumTimeMeanBatch,
             reward_clip: RewardClip::AbsOne,
             vtrace_clip: 1.0,
             network: NetworkConfig::default(),
@@ -136,7 +156,23 @@ impl ImpalaConfig {
         )?;
         check(self.batch_size > 0, "batch_size must be > 0 (IMPALA: 32)")?;
         check(self.envs_per_actor > 0, "envs_per_actor must be > 0")?;
-        check(self.queue > 0, "queue must be > 0")?;
+        let actors = self.actors.max(1);
+        check(
+            self.envs_per_actor == 0 || actors * self.envs_per_actor == self.batch_size,
+            &format!(
+                "each learner batch is one unroll of every actor: max(actors, 1) x envs_per_actor \
+                 = {actors} x {} = {} must equal batch_size = {} (set envs_per_actor = \
+                 batch_size / actors)",
+                self.envs_per_actor,
+                actors * self.envs_per_actor,
+                self.batch_size
+            ),
+        )?;
+        check(
+            self.actors == 0 || (1..=1000).contains(&self.policy_lag),
+            "policy_lag must be in 1..=1000 with actor threads (1: actors play the next batch \
+             while the learner learns this one)",
+        )?;
         check(
             (0.0..=1.0).contains(&self.discount),
             "discount must be in [0, 1] (0.99)",

@@ -1,10 +1,12 @@
 //! The IMPALA learner (Espeholt et al. 2018, sec. 4): a batch of unrolls from possibly stale
 //! policies, V-trace targets (sec. 4.1), and one gradient step on the policy-gradient, baseline
-//! and entropy losses (sec. 4.2), as TorchBeast writes them: *sums* over the batch and time,
+//! and entropy losses (sec. 4.2), summed over time and averaged over the batch as the RIDE,
+//! DoWhaM and AMIGo code reduce them (`loss_reduction = "sum"`: summed over both, TorchBeast's
+//! `monobeast.py`),
 //!
 //! ```text
-//! L = -sum_t rho_t A_t log pi(a_t|x_t) + baseline_cost * 0.5 sum_t (v_t - V(x_t))^2
-//!     + entropy_cost * sum_t sum_a pi(a|x_t) log pi(a|x_t)
+//! L = mean_b [ -sum_t rho_t A_t log pi(a_t|x_t) + baseline_cost * 0.5 sum_t (v_t - V(x_t))^2
+//!              + entropy_cost * sum_t sum_a pi(a|x_t) log pi(a|x_t) ]
 //! ```
 //!
 //! The intrinsic reward is computed here, on the whole batch, before the models it learns are
@@ -16,7 +18,7 @@ use burn::tensor::activation::{log_softmax, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
-use super::config::{ImpalaConfig, RewardClip};
+use super::config::{ImpalaConfig, LossReduction, RewardClip};
 use crate::intrinsic::IntrinsicReward;
 use crate::nn::PolicyNet;
 use crate::nn::{cpu, seeded, to_vec};
@@ -223,13 +225,17 @@ impl Learner {
         let vs = Tensor::<2>::from_data(TensorData::new(vs, [b, t]), d);
         let adv = Tensor::<2>::from_data(TensorData::new(adv, [b, t]), d);
 
-        let pg = (log_pi_a * adv).sum().neg();
-        let baseline = (vs - values.narrow(1, 0, t)).powf_scalar(2.0).sum() * 0.5;
+        let per_batch = match self.cfg.loss_reduction {
+            LossReduction::SumTimeMeanBatch => 1.0 / b as f32,
+            LossReduction::Sum => 1.0,
+        };
+        let pg = (log_pi_a * adv).sum().neg() * per_batch;
+        let baseline = (vs - values.narrow(1, 0, t)).powf_scalar(2.0).sum() * (0.5 * per_batch);
         let pi = softmax(logits, 2);
-        let neg_entropy = (pi * log_pi).sum();
+        let neg_entropy = (pi * log_pi).sum() * per_batch;
         stats.pg = to_vec(pg.clone())[0];
         stats.baseline = to_vec(baseline.clone())[0];
-        stats.entropy = -to_vec(neg_entropy.clone())[0] / (b * t) as f32;
+        stats.entropy = -to_vec(neg_entropy.clone())[0] / (per_batch * (b * t) as f32);
         let loss = pg + baseline * self.cfg.baseline_cost + neg_entropy * self.cfg.entropy_cost;
 
         let mut grads = GradientsParams::from_grads(loss.backward(), &self.net);

@@ -11,7 +11,7 @@ pub use crate::nn::{CoreState, NetworkConfig, PolicyNet, PolicyOutput};
 pub use crate::rollout::{
     mask_bias, sample, score_intrinsic, stack_states, Actor, EpisodeStats, Tally, Unroll, Visits,
 };
-pub use config::{ImpalaConfig, RewardClip};
+pub use config::{ImpalaConfig, LossReduction, RewardClip};
 pub use learner::{LearnStats, Learner};
 pub use train::{
     train_on, train_with, CurvePoint, Exploration, Profile, RunOptions, TrainOutcome, COLUMNS,

@@ -1,11 +1,12 @@
 //! An IMPALA run, top to bottom: environments, learner, actors (on threads, or in turn with the
 //! learner when `actors = 0`), the learn loop, metrics and checkpoints.
 //!
-//! Threads: each actor thread owns `envs_per_actor` environments and a copy of the latest
-//! policy, and sends its unrolls through a bounded channel; the learner takes `batch_size`
-//! unrolls at a time and publishes its new policy after every step. The policy lag this allows
-//! is corrected by V-trace and logged as `charts/policy_lag`. With threads the interleaving (so
-//! the result) depends on timing; `actors = 0` is bit-for-bit reproducible.
+//! Threads: each actor thread owns `envs_per_actor` environments; a learner batch is one unroll
+//! from every actor, taken in actor order. Batch `k` is played with the parameters after learner
+//! step `k - policy_lag` exactly (each actor receives every new policy in order and waits for
+//! the one it must use), so the actors play ahead while the learner learns, and the run depends
+//! on the seed and the number of actors, never on thread timing. The lag is corrected by V-trace
+//! and logged as `charts/policy_lag`. `actors = 0` runs one actor in turn with the learner.
 //!
 //! Resuming: a checkpoint holds the network, optimiser, intrinsic-reward state (counts, models)
 //! and the frame counters. Environments restart fresh episodes on resume, numbered from the
@@ -14,9 +15,8 @@
 
 use std::collections::VecDeque;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver};
-use std::sync::{Arc, RwLock};
+use std::sync::mpsc::{channel, sync_channel, Receiver, Sender};
+use std::sync::Arc;
 use std::time::Instant;
 
 use agir_core::{Env, FullState};
@@ -290,38 +290,41 @@ where
     let mut source = if cfg.actors == 0 {
         Source::InTurn(Box::new(build_actor(0)?), VecDeque::new())
     } else {
-        let shared = Arc::new(Published {
-            net: RwLock::new(Arc::new(learner.policy())),
-            version: AtomicU64::new(learner.steps()),
-            stop: AtomicBool::new(false),
-        });
-        let (tx, rx) = sync_channel::<ActorMessage>(cfg.queue.div_ceil(per).max(1));
-        let mut handles = Vec::new();
+        let first = Arc::new(learner.policy());
+        let mut links = Vec::new();
         for k in 0..cfg.actors {
             let mut actor = build_actor(k)?;
-            let (tx, shared, t) = (tx.clone(), shared.clone(), cfg.unroll_length);
-            handles.push(std::thread::spawn(move || {
-                while !shared.stop.load(Ordering::Relaxed) {
-                    let (net, version) = {
-                        let n = shared.net.read().unwrap_or_else(|e| e.into_inner());
-                        (n.clone(), shared.version.load(Ordering::Acquire))
-                    };
+            let (params_tx, params_rx) = channel::<(Arc<PolicyNet>, u64)>();
+            let (unrolls_tx, unrolls_rx) =
+                sync_channel::<ActorMessage>(cfg.policy_lag as usize + 1);
+            let (mut net, mut version) = (first.clone(), learner.steps());
+            let (lag, t) = (cfg.policy_lag, cfg.unroll_length);
+            let handle = std::thread::spawn(move || {
+                for batch in 0u64.. {
+                    // Batch k plays the parameters after step k - lag: the first lag + 1
+                    // batches the starting ones, then one new policy per batch.
+                    if batch > lag {
+                        match params_rx.recv() {
+                            Ok((n, v)) => (net, version) = (n, v),
+                            Err(_) => break,
+                        }
+                    }
                     let r = actor
                         .unroll(&net, version, t)
                         .map(|(u, e)| (u, e, actor.take_tally()));
                     let failed = r.is_err();
-                    if tx.send(r).is_err() || failed {
+                    if unrolls_tx.send(r).is_err() || failed {
                         break;
                     }
                 }
-            }));
+            });
+            links.push(ActorLink {
+                params: params_tx,
+                unrolls: unrolls_rx,
+                handle,
+            });
         }
-        Source::Threads {
-            rx,
-            shared,
-            handles,
-            pending: VecDeque::new(),
-        }
+        Source::Threads(links)
     };
 
     let start = Instant::now();
@@ -482,11 +485,13 @@ struct LoopState {
     exploration: Exploration,
 }
 
-/// What the learner shares with actor threads.
-struct Published {
-    net: RwLock<Arc<PolicyNet>>,
-    version: AtomicU64,
-    stop: AtomicBool,
+/// One actor thread and its two channels.
+struct ActorLink {
+    /// Every new policy, in order, with its version (learner steps taken).
+    params: Sender<(Arc<PolicyNet>, u64)>,
+    /// The actor's unrolls, one message per learner batch.
+    unrolls: Receiver<ActorMessage>,
+    handle: std::thread::JoinHandle<()>,
 }
 
 type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>, Tally), String>;
@@ -498,13 +503,8 @@ type Batch = (Vec<Unroll>, Vec<EpisodeStats>, Vec<Tally>);
 enum Source<E: Env<Obs = u8, Action = u32> + FullState> {
     /// One actor run in turn with the learner on this thread.
     InTurn(Box<Actor<E>>, VecDeque<Unroll>),
-    /// Actor threads.
-    Threads {
-        rx: Receiver<ActorMessage>,
-        shared: Arc<Published>,
-        handles: Vec<std::thread::JoinHandle<()>>,
-        pending: VecDeque<Unroll>,
-    },
+    /// Actor threads, in the order their unrolls fill a batch.
+    Threads(Vec<ActorLink>),
 }
 
 impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
@@ -525,39 +525,37 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
                 }
                 Ok((pending.drain(..b).collect(), episodes, visits))
             }
-            Source::Threads { rx, pending, .. } => {
-                while pending.len() < b {
-                    let (u, e, v) = rx
+            Source::Threads(links) => {
+                let mut batch = Vec::with_capacity(b);
+                for link in links.iter() {
+                    let (u, e, v) = link
+                        .unrolls
                         .recv()
-                        .map_err(|_| "every actor thread stopped".to_string())??;
-                    pending.extend(u);
+                        .map_err(|_| "an actor thread stopped".to_string())??;
+                    batch.extend(u);
                     episodes.extend(e);
                     visits.push(v);
                 }
-                Ok((pending.drain(..b).collect(), episodes, visits))
+                Ok((batch, episodes, visits))
             }
         }
     }
 
     fn publish(&self, learner: &Learner) {
-        if let Source::Threads { shared, .. } = self {
+        if let Source::Threads(links) = self {
             let net = Arc::new(learner.policy());
-            *shared.net.write().unwrap_or_else(|e| e.into_inner()) = net;
-            shared.version.store(learner.steps(), Ordering::Release);
+            for link in links {
+                // A stopped actor says why through its unroll channel.
+                let _ = link.params.send((net.clone(), learner.steps()));
+            }
         }
     }
 
     fn stop(self) {
-        if let Source::Threads {
-            rx,
-            shared,
-            handles,
-            ..
-        } = self
-        {
-            shared.stop.store(true, Ordering::Relaxed);
-            // Unblock actors waiting on a full channel, then let them finish.
-            drop(rx);
+        if let Source::Threads(links) = self {
+            // Closing both channels unblocks an actor waiting for a policy or for room to
+            // send; then it finishes.
+            let handles: Vec<_> = links.into_iter().map(|l| l.handle).collect();
             for h in handles {
                 let _ = h.join();
             }

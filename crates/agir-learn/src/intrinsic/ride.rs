@@ -8,8 +8,8 @@
 //! and `phi` is shaped by an inverse model (predict `a_t` from `phi(s_t), phi(s_{t+1})`, so
 //! `phi` keeps what the agent controls) and a forward model (predict `phi(s_{t+1})` from
 //! `phi(s_t), a_t`), as in ICM (Pathak et al. 2017). Losses as in the RIDE code: forward x 10,
-//! inverse x 0.1; the forward loss is the squared L2 error (mean over transitions), with the
-//! gradient flowing into both embeddings.
+//! inverse x 0.1; the forward loss is the (unsquared) L2 norm of the error, as `torch.norm` in
+//! RIDE's `losses.py` (mean over transitions), with the gradient flowing into both embeddings.
 
 use std::path::Path;
 
@@ -27,7 +27,9 @@ use crate::nn::{cpu, seeded, to_vec, Mlp, MlpConfig};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RideConfig {
-    /// beta, the weight of the bonus (0.5: the RIDE sweep the DoWhaM runs compare with).
+    /// beta, the weight of the bonus (0.5, the RIDE code's default and its MultiRoom-N12-S10
+    /// value; the preset uses 0.1, the value of its commands for MultiRoom-N7-S4 and
+    /// KeyCorridorS3R3).
     pub coef: f32,
     /// Size of the embedding phi.
     pub embed: usize,
@@ -188,9 +190,12 @@ impl IntrinsicReward for Ride {
         let predicted = m
             .forward_model
             .forward(Tensor::cat(vec![now.clone(), onehot], 1));
+        // The 1e-12 keeps the norm's gradient finite (0) where a prediction is exact.
         let forward = (predicted - next.clone())
             .powf_scalar(2.0)
             .sum_dim(1)
+            .add_scalar(1e-12)
+            .sqrt()
             .mean();
         let logits = m.inverse_model.forward(Tensor::cat(vec![now, next], 1));
         let taken = Tensor::<2, Int>::from_data(

@@ -3,10 +3,11 @@
 //! target network on the next observation; the prediction error `||f^(s') - f(s')||_2` is the
 //! bonus, high on observations the predictor has seen little of.
 //!
-//! The bonus is divided by the running standard deviation of the raw bonuses seen so far
-//! (Burda et al. normalise by the std of intrinsic *returns*; per-step normalisation is the
-//! simpler form and keeps `beta` comparable across runs). The predictor loss is weighted by
-//! `loss_coef` (0.1 in the RIDE code's RND baseline).
+//! The bonus is the raw error times beta, as in the RND baseline of the RIDE code
+//! (`src/algos/rnd.py`) that the thesis compares with; `normalise = true` divides it by the
+//! running standard deviation of the raw bonuses instead (Burda et al. normalise by the std of
+//! intrinsic *returns*; per-step normalisation is the simpler form). The predictor loss is
+//! weighted by `loss_coef` (0.1 in the RIDE code's RND baseline).
 
 use std::path::Path;
 
@@ -31,7 +32,8 @@ pub struct RndConfig {
     pub lr: f64,
     /// Weight of the predictor loss (0.1 in the RIDE code).
     pub loss_coef: f32,
-    /// Divide the bonus by the running std of raw bonuses.
+    /// Divide the bonus by the running std of raw bonuses. Off by default: the RND baseline
+    /// the thesis compares with (RIDE's `src/algos/rnd.py`) pays the raw error times beta.
     pub normalise: bool,
     /// Global-norm gradient clipping of the predictor (40 as the policy's).
     pub grad_clip: f32,
@@ -44,7 +46,7 @@ impl Default for RndConfig {
             embed: 128,
             lr: 1e-4,
             loss_coef: 0.1,
-            normalise: true,
+            normalise: false,
             grad_clip: 40.0,
         }
     }
@@ -150,7 +152,14 @@ impl IntrinsicReward for Rnd {
         let pred = self
             .predictor
             .forward_bytes(batch.next_obs, n, self.view, &self.train_device);
-        let loss = (pred - target).powf_scalar(2.0).sum_dim(1).mean();
+        // RIDE's rnd.py trains the predictor on the L2 norm of its error (unsquared, as the
+        // forward model of RIDE); the 1e-12 keeps the gradient finite at an exact match.
+        let loss = (pred - target)
+            .powf_scalar(2.0)
+            .sum_dim(1)
+            .add_scalar(1e-12)
+            .sqrt()
+            .mean();
         let value = to_vec(loss.clone())[0];
         let predictor = self.predictor.clone();
         self.predictor = nets::step(

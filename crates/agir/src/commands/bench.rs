@@ -258,9 +258,15 @@ pub fn impala(
         .num_threads(threads)
         .build_global()
         .map_err(|e| anyhow::anyhow!("cannot set up {threads} threads: {e}"))?;
+    let batch_size = ImpalaConfig::default().batch_size;
+    ensure!(
+        batch_size % actors.max(1) == 0,
+        "--actors must divide the batch of {batch_size} unrolls (each actor steps its share)"
+    );
     let cfg = ImpalaConfig {
         total_frames: frames,
         actors,
+        envs_per_actor: batch_size / actors.max(1),
         network: agir_learn::impala::NetworkConfig {
             width,
             ..Default::default()
