@@ -30,9 +30,10 @@ impl GridAccess for Rewardless {
 /// The key of a grid world's full state: the grid cells, the agent's position and direction and
 /// what it carries (the DoWhaM code's `FullyObsWrapper` view; the step counter is left out).
 pub fn state_key(world: &GridWorld) -> u64 {
-    // SipHash with fixed zero keys: deterministic across runs and platforms.
-    #[allow(deprecated)]
-    let mut h = std::hash::SipHasher::new();
+    // FxHash: no random state, so a key is the same in every run on a 64-bit platform (it was
+    // SipHash, 10% of an IMPALA run's time); a key only names a state, so a collision (odds
+    // about n^2 / 2^65 for n states) merges two counts.
+    let mut h = rustc_hash::FxHasher::default();
     world.grid.width().hash(&mut h);
     world.grid.cells().hash(&mut h);
     world.agent_pos.hash(&mut h);
