@@ -172,6 +172,11 @@ enum Experiment {
         /// Override a config value of every run, e.g. --set network.width=256.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Print where the experiment in --out stands (frames done per run, last return,
+        /// time left) and exit: it trains nothing and touches no file, so it can be run while
+        /// the experiment trains. Give the options the experiment was started with.
+        #[arg(long)]
+        status: bool,
     },
 }
 
@@ -213,9 +218,11 @@ fn experiment_of(e: Experiment, command: String) -> commands::repro::Request {
             frames,
             rewardless,
             sets,
+            status,
         } => commands::repro::Request::Dowham {
             methods,
             jobs: common.jobs,
+            status,
             exp: agir_lab::experiments::dowham::Dowham {
                 env,
                 methods: Vec::new(),

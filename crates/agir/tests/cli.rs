@@ -617,3 +617,42 @@ fn impala_and_ppo_presets_train_and_impala_runs_evaluate() {
         "{err}"
     );
 }
+
+#[test]
+fn repro_dowham_status_reads_progress_and_writes_nothing() {
+    let out = tmp("status-exp");
+    let _ = std::fs::remove_dir_all(&out);
+    let run = out.join("count").join("seed1");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(
+        run.join("metrics.csv"),
+        "frames,charts/episodic_return,charts/SPS\n20000,0.125,4000\n",
+    )
+    .unwrap();
+    let o = agir(&[
+        "repro",
+        "dowham",
+        "--methods",
+        "dowham,count",
+        "--seeds",
+        "2",
+        "--frames",
+        "40000",
+        "--out",
+        out.to_str().unwrap(),
+        "--status",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = stdout(&o);
+    assert!(
+        s.contains("0 of 4 runs done, 1 under way, 3 not started"),
+        "{s}"
+    );
+    // 20k + 3 x 40k frames left at 4,000 frames/s.
+    assert!(s.contains("about 35s left at 4000 frames/s"), "{s}");
+    assert!(s.contains("20,000/40,000") && s.contains("0.125"), "{s}");
+    // Nothing written: no lock, no other run directory.
+    assert!(!out.join(".agir.lock").exists());
+    assert!(!out.join("dowham").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -99,6 +99,24 @@ pub fn parse_methods(list: &str) -> Result<Vec<String>, LabError> {
 }
 
 impl Dowham {
+    /// Where this experiment stands in its output directory, run by run (see
+    /// [`super::status`]): read while it trains, without locking or writing anything.
+    pub fn status(&self) -> Result<Vec<String>, LabError> {
+        let runs = self.runs()?;
+        let status: Vec<super::status::RunStatus> = runs
+            .iter()
+            .map(|r| {
+                super::status::RunStatus::read(
+                    &self.method_key(r.method),
+                    r.seed,
+                    &r.dir,
+                    r.config.total_frames,
+                )
+            })
+            .collect();
+        Ok(super::status::report(&self.out, &status))
+    }
+
     /// The config of one run.
     pub fn run_config(&self, method: &str, seed: u64) -> Result<ImpalaConfig, LabError> {
         if !METHODS.iter().any(|p| p.0 == method) {

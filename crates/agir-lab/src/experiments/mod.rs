@@ -8,6 +8,7 @@
 
 pub mod dowham;
 pub mod dqn_f;
+pub mod status;
 
 use std::path::PathBuf;
 use std::sync::Mutex;

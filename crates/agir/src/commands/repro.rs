@@ -17,6 +17,8 @@ pub enum Request {
         methods: String,
         /// `--jobs`.
         jobs: usize,
+        /// `--status`: report progress instead of training.
+        status: bool,
     },
 }
 
@@ -28,9 +30,14 @@ pub fn run(req: Request) -> Result<ExitCode> {
             mut exp,
             methods,
             jobs,
+            status,
         } => {
             exp.methods = experiments::dowham::parse_methods(&methods)?;
-            experiments::run(&exp, jobs)?
+            if status {
+                exp.status()?
+            } else {
+                experiments::run(&exp, jobs)?
+            }
         }
     };
     for l in lines {
