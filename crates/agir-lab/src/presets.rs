@@ -45,8 +45,9 @@ macro_rules! preset {
 }
 
 /// Every shipped preset, in `agir presets` order.
-pub const PRESETS: [Preset; 11] = [
+pub const PRESETS: [Preset; 12] = [
     preset!("dqn-grid"),
+    preset!("dqn-grid-authors"),
     preset!("dqn-f-grid"),
     preset!("dqn-text"),
     preset!("dqn-f-text"),

@@ -311,3 +311,42 @@ fn dueling_prioritised_n_step_dqn_trains() {
         _ => panic!("the config asked for prioritised replay"),
     }
 }
+
+#[test]
+fn the_authors_schedules_copy_the_target_per_episode_and_decay_epsilon_exponentially() {
+    let _serial = serial();
+    let cfg = DqnConfig::from_toml(
+        "total_frames = 3000\nlearning_starts = 300\nbatch_size = 32\ntrain_every = 4\n\
+         eval_episodes = 2\neps_decay_frames = 30000\n\
+         eps_schedule = { kind = \"exponential\", rate = 2.5 }\n\
+         target_update = 1000000\ntarget_update_episodes = 2\n",
+    )
+    .unwrap();
+    // max(0.04, exp(-2.5 t / 30000)).
+    assert_eq!(cfg.epsilon(0), 1.0);
+    assert!((cfg.epsilon(30_000) - (-2.5f64).exp()).abs() < 1e-12);
+    assert_eq!(cfg.epsilon(40_000), 0.04);
+    assert!(cfg.epsilon(10_000) < cfg.epsilon(9_999));
+    // With the step schedule never due, only the per-episode copies move the target: a run
+    // without them (the target frozen at its initial weights) learns other values.
+    let per_episode = train(&cfg, None, ProgressMode::Hidden).unwrap();
+    let frozen = train(
+        &DqnConfig {
+            target_update_episodes: 0,
+            ..cfg.clone()
+        },
+        None,
+        ProgressMode::Hidden,
+    )
+    .unwrap();
+    assert_eq!(per_episode.grad_steps, frozen.grad_steps);
+    assert_ne!(
+        per_episode.snapshots.last().unwrap().q,
+        frozen.snapshots.last().unwrap().q
+    );
+    assert!(
+        DqnConfig::from_toml("eps_schedule = { kind = \"exponential\", rate = 0.0 }")
+            .unwrap_err()
+            .contains("eps_schedule.rate")
+    );
+}

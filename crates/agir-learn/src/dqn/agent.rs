@@ -193,6 +193,11 @@ impl DqnAgent {
         })
     }
 
+    /// Copies the online network into the target network.
+    pub fn update_target(&mut self) {
+        self.target = self.q.valid();
+    }
+
     /// Saves the Q-network (and the classifier, beside it as `classifier.safetensors`).
     pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
         crate::checkpoint::save_module(&self.q.valid(), &dir.join("q.safetensors"))?;
@@ -452,8 +457,10 @@ impl DqnAgent {
         let lr = self.cfg.lr_at(self.grad_steps);
         self.q = self.q_optim.step(lr, self.q.clone(), grads);
         self.grad_steps += 1;
-        if self.grad_steps.is_multiple_of(self.cfg.target_update) {
-            self.target = self.q.valid();
+        if self.cfg.target_update_episodes == 0
+            && self.grad_steps.is_multiple_of(self.cfg.target_update)
+        {
+            self.update_target();
         }
         Some(stats)
     }

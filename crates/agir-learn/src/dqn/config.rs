@@ -4,6 +4,22 @@ use serde::{Deserialize, Serialize};
 
 use crate::optim::{ClipMode, LrSchedule, OptimizerConfig};
 
+/// How epsilon falls from `eps_start` to `eps_end` over `eps_decay_frames`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum EpsSchedule {
+    /// A straight line, reaching `eps_end` at `eps_decay_frames` (the Dopamine/CleanRL form).
+    #[default]
+    Linear,
+    /// `max(eps_end, eps_start * exp(-rate * t / eps_decay_frames))`: the DQN-F authors'
+    /// `max(0.04, exp(-2.5 t / 30000))` with `rate = 2.5` (0.08 at 30k frames, the floor at
+    /// about 36k).
+    Exponential {
+        /// The decay rate per `eps_decay_frames` (2.5).
+        rate: f64,
+    },
+}
+
 /// The environment of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -157,16 +173,22 @@ pub struct DqnConfig {
     pub lr_schedule: LrSchedule,
     /// Epsilon at the start of training.
     pub eps_start: f64,
-    /// Epsilon after `eps_decay_frames`.
+    /// Epsilon after `eps_decay_frames` (the floor of the exponential schedule).
     pub eps_end: f64,
-    /// Frames over which epsilon decays linearly.
+    /// Frames over which epsilon decays (the time constant of the exponential schedule).
     pub eps_decay_frames: u64,
+    /// The shape of epsilon's decay.
+    pub eps_schedule: EpsSchedule,
     /// Frames before learning starts.
     pub learning_starts: u64,
     /// Environment steps between gradient steps.
     pub train_every: u64,
     /// Gradient steps between target-network copies.
     pub target_update: u64,
+    /// When > 0, the target network is copied every this many episodes instead (the DQN-F
+    /// authors' loop: every 40 episodes, up to 8,000 frames apart early on), and
+    /// `target_update` is not used.
+    pub target_update_episodes: u64,
     /// Hidden width of the MLP on top of the encoder.
     pub hidden: usize,
     /// The text encoders' sizes (text games only).
@@ -214,9 +236,11 @@ impl Default for DqnConfig {
             eps_start: 1.0,
             eps_end: 0.04,
             eps_decay_frames: 30_000,
+            eps_schedule: EpsSchedule::Linear,
             learning_starts: 1_000,
             train_every: 1,
             target_update: 40,
+            target_update_episodes: 0,
             hidden: 256,
             text_net: super::network::TextNetConfig::default(),
             dueling: false,
@@ -296,6 +320,12 @@ impl DqnConfig {
         )?;
         check(self.train_every > 0, "train_every must be > 0")?;
         check(self.target_update > 0, "target_update must be > 0")?;
+        if let EpsSchedule::Exponential { rate } = self.eps_schedule {
+            check(
+                rate.is_finite() && rate > 0.0,
+                "eps_schedule.rate must be > 0 (the authors': 2.5)",
+            )?;
+        }
         check(self.hidden > 0, "hidden must be > 0")?;
         check(self.n_step >= 1, "n_step must be >= 1")?;
         if let Some(p) = &self.prioritized {
@@ -350,12 +380,15 @@ impl DqnConfig {
             .lr(self.lr, step as f64 / self.total_grad_steps() as f64)
     }
 
-    /// Epsilon after `frame` frames: linear from `eps_start` to `eps_end`.
+    /// Epsilon after `frame` frames, by [`eps_schedule`](Self::eps_schedule).
     pub fn epsilon(&self, frame: u64) -> f64 {
-        if frame >= self.eps_decay_frames {
-            return self.eps_end;
-        }
         let t = frame as f64 / self.eps_decay_frames.max(1) as f64;
-        self.eps_start + t * (self.eps_end - self.eps_start)
+        match self.eps_schedule {
+            EpsSchedule::Linear if t >= 1.0 => self.eps_end,
+            EpsSchedule::Linear => self.eps_start + t * (self.eps_end - self.eps_start),
+            EpsSchedule::Exponential { rate } => {
+                (self.eps_start * (-rate * t).exp()).max(self.eps_end)
+            }
+        }
     }
 }

@@ -8,7 +8,9 @@ mod token_bytes;
 mod train;
 
 pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats, Memory};
-pub use config::{DqnConfig, EnvConfig, FrontierConfig, FrontierVariant, TextGameConfig};
+pub use config::{
+    DqnConfig, EnvConfig, EpsSchedule, FrontierConfig, FrontierVariant, TextGameConfig,
+};
 pub use network::{token_batch, ObsLayout, QNetwork, TextNetConfig};
 pub use token_bytes::TokenBytes;
 pub use train::{

@@ -284,6 +284,10 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
             recent.push_back(current);
             current = EpisodeStats::default();
             episode += 1;
+            if cfg.target_update_episodes > 0 && episode.is_multiple_of(cfg.target_update_episodes)
+            {
+                agent.update_target();
+            }
             env.reset(episode_seed(cfg.seed, 0, episode), &mut obs);
             agent
                 .buffer
