@@ -36,6 +36,7 @@ fn small(env: &str, frames: u64) -> ImpalaConfig {
         network: NetworkConfig {
             width: 64,
             lstm: true,
+            ..NetworkConfig::default()
         },
         lr: 1e-3,
         entropy_cost: 0.01,

@@ -28,6 +28,7 @@ fn small(frames: u64) -> PpoConfig {
         network: NetworkConfig {
             width: 64,
             lstm: true,
+            ..NetworkConfig::default()
         },
         log_every: 1000,
         ..PpoConfig::default()

@@ -31,6 +31,7 @@ fn main() {
         let cfg = NetworkConfig {
             width: w,
             lstm: true,
+            ..NetworkConfig::default()
         };
         let net = seeded(1, |d| cfg.init(7, 7, d));
         let params = net.num_params();

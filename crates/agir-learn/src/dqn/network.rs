@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::nn::{
     grid_batch, GridEncoder, GridEncoderConfig, QHead, SequenceEncoder, SequenceEncoderConfig,
+    GRID_SCALE,
 };
 
 /// What the network reads, and how an observation is laid out in the replay's bytes.
@@ -156,7 +157,7 @@ impl QNetwork {
     ) -> Tensor<2> {
         match layout {
             ObsLayout::Grid { frames, view } => {
-                self.forward(grid_batch(obs, batch, frames, view, device))
+                self.forward(grid_batch(obs, batch, frames, view, GRID_SCALE, device))
             }
             ObsLayout::Text { fields, tokens, .. } => {
                 self.forward_text(token_batch(obs, batch, fields, tokens, device))

@@ -6,7 +6,7 @@ use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
-use crate::nn::{grid_batch, MinigridConv, MinigridConvConfig};
+use crate::nn::{grid_batch, MinigridConv, MinigridConvConfig, EMBEDDING_SCALE};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
 
 /// The RIDE/TorchBeast conv torso followed by linear layers (ReLU between them): a 7x7x3 view
@@ -44,7 +44,9 @@ impl ObsNet {
         view: usize,
         device: &Device,
     ) -> Tensor<2> {
-        let mut x = self.conv.forward(grid_batch(obs, n, 1, view, device));
+        let mut x = self
+            .conv
+            .forward(grid_batch(obs, n, 1, view, EMBEDDING_SCALE, device));
         let last = self.fcs.len().saturating_sub(1);
         for (i, l) in self.fcs.iter().enumerate() {
             x = l.forward(x);

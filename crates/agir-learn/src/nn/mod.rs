@@ -35,17 +35,22 @@ pub fn cpu(train: bool) -> Device {
     }
 }
 
-/// Scale of MiniGrid's integer encodings (object index up to 10) into [0, 1].
+/// DQN's scale of MiniGrid's integer encodings (object index up to 10) into [0, 1].
 pub const GRID_SCALE: f32 = 1.0 / 10.0;
 
+/// The scale of the intrinsic rewards' embedding networks (RIDE's `MinigridStateEmbeddingNet`
+/// and its RND nets divide the integer encodings by 255, which their betas were tuned with).
+pub const EMBEDDING_SCALE: f32 = 1.0 / 255.0;
+
 /// Converts a batch of stacked MiniGrid observations `[B, k, V, V, 3]` (u8, `[x][y][channel]`
-/// as MiniGrid encodes them) into a `[B, 3k, V, V]` float tensor: frame-major channels, scaled by
-/// [`GRID_SCALE`]. The floats are written once, straight into the buffer the tensor owns.
+/// as MiniGrid encodes them) into a `[B, 3k, V, V]` float tensor: frame-major channels, each
+/// value times `scale`. The floats are written once, straight into the buffer the tensor owns.
 pub fn grid_batch(
     obs: &[u8],
     batch: usize,
     frames: usize,
     view: usize,
+    scale: f32,
     device: &Device,
 ) -> Tensor<4> {
     let cell = view * view;
@@ -59,7 +64,7 @@ pub fn grid_batch(
             // [x][y][c] -> [c][x][y]
             for (i, px) in src.chunks_exact(3).enumerate() {
                 for c in 0..3 {
-                    dst[c * cell + i] = f32::from(px[c]) * GRID_SCALE;
+                    dst[c * cell + i] = f32::from(px[c]) * scale;
                 }
             }
         }

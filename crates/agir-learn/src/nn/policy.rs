@@ -32,6 +32,10 @@ pub struct NetworkConfig {
     pub width: usize,
     /// Whether the core is an LSTM (true, the papers) or the FC output alone.
     pub lstm: bool,
+    /// Factor on the integer view encodings before the convolutions: 1, the raw integers, as
+    /// RIDE's `MinigridPolicyNet` (its `/ 255` is commented out) and the DoWhaM fork read them,
+    /// which their coefficients were tuned with; 0.1 maps MiniGrid's object indices into [0, 1].
+    pub input_scale: f32,
 }
 
 impl Default for NetworkConfig {
@@ -39,6 +43,7 @@ impl Default for NetworkConfig {
         NetworkConfig {
             width: 128,
             lstm: true,
+            input_scale: 1.0,
         }
     }
 }
@@ -48,6 +53,12 @@ impl NetworkConfig {
     pub fn validate(&self) -> Result<(), String> {
         if self.width == 0 {
             return Err("network.width must be > 0 (papers: 1024, CPU default 128)".into());
+        }
+        if !(self.input_scale.is_finite() && self.input_scale > 0.0) {
+            return Err(format!(
+                "network.input_scale must be > 0 (1: the raw encodings, as RIDE), got {}",
+                self.input_scale
+            ));
         }
         if self.width > crate::config::MAX_WIDTH {
             return Err(format!(
@@ -80,6 +91,7 @@ impl NetworkConfig {
             view,
             actions,
             width: w,
+            input_scale: self.input_scale,
         }
     }
 }
@@ -106,6 +118,7 @@ pub struct PolicyNet {
     view: usize,
     actions: usize,
     width: usize,
+    input_scale: f32,
 }
 
 /// The recurrent state of a batch: an LSTM state, or nothing for a feed-forward core.
@@ -144,7 +157,9 @@ impl PolicyNet {
     }
 
     fn torso(&self, obs: &[u8], n: usize, device: &Device) -> Tensor<2> {
-        let x = self.conv.forward(grid_batch(obs, n, 1, self.view, device));
+        let x = self
+            .conv
+            .forward(grid_batch(obs, n, 1, self.view, self.input_scale, device));
         let x = relu(self.fc1.forward(x));
         relu(self.fc2.forward(x))
     }
@@ -220,6 +235,7 @@ mod tests {
             NetworkConfig {
                 width: 16,
                 lstm: true,
+                ..NetworkConfig::default()
             }
             .init(7, 7, d)
         });
