@@ -200,6 +200,23 @@ fn a_batch_must_be_one_unroll_of_every_actor() {
         e.contains("envs_per_actor") && e.contains("batch_size = 8"),
         "{e}"
     );
+    // Left out, the actors split the batch.
+    let derived = ImpalaConfig {
+        actors: 2,
+        envs_per_actor: 0,
+        ..small("MiniGrid-Empty-5x5-v0", 4_000)
+    };
+    assert!(derived.validate().is_ok());
+    assert_eq!(derived.actor_envs(), 4);
+    let odd = ImpalaConfig {
+        actors: 3,
+        envs_per_actor: 0,
+        ..small("MiniGrid-Empty-5x5-v0", 4_000)
+    };
+    assert!(odd
+        .validate()
+        .unwrap_err()
+        .contains("multiple of the 3 actor(s)"));
     let lag0 = ImpalaConfig {
         actors: 2,
         envs_per_actor: 4,

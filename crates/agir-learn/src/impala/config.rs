@@ -57,7 +57,9 @@ pub struct ImpalaConfig {
     /// Every learner batch is one unroll of every actor's environments, so
     /// `max(actors, 1) * envs_per_actor` must equal `batch_size`.
     pub actors: usize,
-    /// Environments each actor steps together with one batched inference.
+    /// Environments each actor steps together with one batched inference; 0 (the default):
+    /// `batch_size / max(actors, 1)`, so that changing `batch_size` alone keeps one learner
+    /// batch per actor call.
     pub envs_per_actor: usize,
     /// With actor threads, the learner steps between the parameters that played a batch and
     /// the step that learns from it (1: the actors play the next batch while the learner learns
@@ -107,7 +109,7 @@ impl Default for ImpalaConfig {
             batch_size: 32,
             // Two cores: one actor thread stepping many environments beats many actors.
             actors: 1,
-            envs_per_actor: 32,
+            envs_per_actor: 0,
             policy_lag: 1,
             discount: 0.99,
             baseline_cost: 0.5,
@@ -155,19 +157,29 @@ impl ImpalaConfig {
             "unroll_length must be > 0 (IMPALA: 100)",
         )?;
         check(self.batch_size > 0, "batch_size must be > 0 (IMPALA: 32)")?;
-        check(self.envs_per_actor > 0, "envs_per_actor must be > 0")?;
         let actors = self.actors.max(1);
-        check(
-            self.envs_per_actor == 0 || actors * self.envs_per_actor == self.batch_size,
-            &format!(
-                "each learner batch is one unroll of every actor: max(actors, 1) x envs_per_actor \
-                 = {actors} x {} = {} must equal batch_size = {} (set envs_per_actor = \
-                 batch_size / actors)",
-                self.envs_per_actor,
-                actors * self.envs_per_actor,
-                self.batch_size
-            ),
-        )?;
+        if self.envs_per_actor == 0 {
+            check(
+                self.batch_size.is_multiple_of(actors),
+                &format!(
+                    "batch_size = {} must be a multiple of the {actors} actor(s): each steps \
+                     batch_size / actors environments",
+                    self.batch_size
+                ),
+            )?;
+        } else {
+            check(
+                actors * self.envs_per_actor == self.batch_size,
+                &format!(
+                    "each learner batch is one unroll of every actor: max(actors, 1) x \
+                     envs_per_actor = {actors} x {} = {} must equal batch_size = {} (leave \
+                     envs_per_actor out, or 0, to use batch_size / actors)",
+                    self.envs_per_actor,
+                    actors * self.envs_per_actor,
+                    self.batch_size
+                ),
+            )?;
+        }
         check(
             self.actors == 0 || (1..=1000).contains(&self.policy_lag),
             "policy_lag must be in 1..=1000 with actor threads (1: actors play the next batch \
@@ -201,6 +213,15 @@ impl ImpalaConfig {
             }
         }
         problems.finish()
+    }
+
+    /// Environments per actor: [`envs_per_actor`](Self::envs_per_actor), or
+    /// `batch_size / max(actors, 1)` when it is 0.
+    pub fn actor_envs(&self) -> usize {
+        match self.envs_per_actor {
+            0 => self.batch_size / self.actors.max(1),
+            n => n,
+        }
     }
 
     /// Frames of the learning-rate decay.

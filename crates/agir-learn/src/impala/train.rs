@@ -274,7 +274,7 @@ where
 
     // Actors: environments numbered globally so episode seeds never repeat across actors.
     let first_episode = learner.frames();
-    let per = cfg.envs_per_actor;
+    let per = cfg.actor_envs();
     let build_actor = |k: usize| -> Result<Actor<E>, String> {
         let envs = (0..per)
             .map(|i| make_env((k * per + i) as u64))

@@ -289,7 +289,7 @@ pub fn impala(
     .map_err(|e| anyhow::anyhow!(e))?;
     let p = out.profile;
     let steps = out.steps.max(1) as f64;
-    let unrolls = (out.frames / cfg.unroll_length as u64 / cfg.envs_per_actor as u64).max(1) as f64;
+    let unrolls = (out.frames / cfg.unroll_length as u64 / cfg.actor_envs() as u64).max(1) as f64;
     let line = serde_json::json!({
         "impl": "agir", "env": cfg.env, "width": width, "threads": threads, "actors": actors,
         "frames": out.frames, "sps": out.sps,
