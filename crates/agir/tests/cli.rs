@@ -427,6 +427,9 @@ fn repro_dowham_runs_resumes_and_feeds_the_exploration_analyses() {
             "reached_threshold",
             "task_solved_share",
             "policy_lag",
+            "plateau_return",
+            "frames_to_half_plateau",
+            "frames_to_90pct_plateau",
         ] {
             assert!(metrics[k]["mean"].is_number(), "{m} {k}: {metrics}");
         }

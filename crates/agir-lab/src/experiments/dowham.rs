@@ -238,6 +238,17 @@ pub fn frames_to_reach(frames: &[f64], returns: &[f64], target: f64) -> (f64, bo
     }
 }
 
+/// A run's plateau, the best mean return (last 100 episodes) its curve reached, and the frames
+/// at which the curve first reached `share` of it (Fig. 3.7's sample efficiency, per run);
+/// censored at the budget when the run never returned anything.
+pub fn frames_to_plateau_share(frames: &[f64], returns: &[f64], share: f64) -> (f64, bool) {
+    let plateau = returns.iter().copied().fold(0.0f64, f64::max);
+    if plateau <= 0.0 {
+        return (frames.last().copied().unwrap_or(0.0), false);
+    }
+    frames_to_reach(frames, returns, share * plateau)
+}
+
 impl Experiment for Dowham {
     type Config = ImpalaConfig;
     type Outcome = RunResult;
@@ -306,10 +317,14 @@ impl Experiment for Dowham {
         for method in &self.methods {
             let m = &summary.methods[method].metrics;
             lines.push(format!(
-                "{method:7} final return {:.3} ± {:.3}   frames to {THRESHOLD} x best {:.0} \
-                 (reached {:.0}%)   task solved {:.2}%",
+                "{method:7} final return {:.3} ± {:.3}   plateau {:.3}, its 0.5 / 0.9 at {:.0} / \
+                 {:.0} frames   frames to {THRESHOLD} x best {:.0} (reached {:.0}%)   task \
+                 solved {:.2}%",
                 m["final_return"].mean,
                 m["final_return"].std,
+                m["plateau_return"].mean,
+                m["frames_to_half_plateau"].mean,
+                m["frames_to_90pct_plateau"].mean,
                 m["frames_to_threshold"].mean,
                 100.0 * m["reached_threshold"].mean,
                 100.0 * m["task_solved_share"].mean,
@@ -357,6 +372,21 @@ impl Dowham {
                 "reached_threshold",
                 &per(&|r| f64::from(u8::from(reach(r).1))),
             )?;
+            summary.insert_per_seed(
+                method,
+                "plateau_return",
+                &per(&|r| r.returns.iter().copied().fold(0.0f64, f64::max)),
+            )?;
+            for (key, share) in [
+                ("frames_to_half_plateau", 0.5),
+                ("frames_to_90pct_plateau", 0.9),
+            ] {
+                summary.insert_per_seed(
+                    method,
+                    key,
+                    &per(&|r| frames_to_plateau_share(&r.frames, &r.returns, share).0),
+                )?;
+            }
             summary.insert_per_seed(
                 method,
                 "final_task_solved_rate",
@@ -433,6 +463,18 @@ mod tests {
         let e = parse_methods("dowham,icm").unwrap_err().to_string();
         assert!(e.contains("unknown method `icm`"), "{e}");
         assert!(parse_methods(",").is_err());
+    }
+
+    #[test]
+    fn frames_to_a_share_of_the_plateau_are_the_runs_own() {
+        let f = [10.0, 20.0, 30.0, 40.0];
+        let r = [0.0, 0.3, 0.8, 0.7];
+        assert_eq!(frames_to_plateau_share(&f, &r, 0.5), (30.0, true));
+        assert_eq!(
+            frames_to_plateau_share(&f, &[0.0, 0.5, 0.5, 1.0], 0.5),
+            (20.0, true)
+        );
+        assert_eq!(frames_to_plateau_share(&f, &[0.0; 4], 0.5), (40.0, false));
     }
 
     #[test]
