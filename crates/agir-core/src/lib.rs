@@ -37,5 +37,5 @@ pub mod wrappers;
 pub use env::{Env, EnvExt, Step};
 pub use feedback::Feedback;
 pub use inspect::{FullState, GoalOutcome, GoalTeacher, LevelView};
-pub use space::{Action, ActionSpace, DType, ObservationSpace, SpaceError};
+pub use space::{Action, ActionSpace, DType, ObsPart, ObservationSpace, SpaceError};
 pub use vector::VecEnv;

@@ -324,19 +324,89 @@ impl std::fmt::Display for DType {
     }
 }
 
-/// The shape and element type of an environment's observation.
+/// A named part of an observation: `shape` elements of the buffer from `offset` on, in the
+/// buffer's element type (MiniGrid's `Dict` keys: FetchAttr's `image [7, 7, 4]` then its
+/// `mission [10]` tokens).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ObsPart {
+    /// The part's name (`image`, `mission`, ...; `obs` for a space of one part).
+    pub name: String,
+    /// Its shape, outermost axis first.
+    pub shape: Vec<usize>,
+    /// Where it starts in the observation buffer.
+    pub offset: usize,
+}
+
+impl ObsPart {
+    /// Its number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    /// Whether it has no element.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Its elements in an observation buffer of the space it belongs to.
+    pub fn of<'a, T>(&self, obs: &'a [T]) -> &'a [T] {
+        &obs[self.offset..self.offset + self.len()]
+    }
+}
+
+/// The shape and element type of an environment's observation, and its named parts.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ObservationSpace {
-    /// The shape, outermost axis first (a MiniGrid view is `[7, 7, 3]`, indexed `[x][y][channel]`).
+    /// The shape, outermost axis first (a MiniGrid view is `[7, 7, 3]`, indexed `[x][y][channel]`;
+    /// a space of several parts is flat, `[total]`).
     pub shape: Vec<usize>,
     /// The element type.
     pub dtype: DType,
+    /// The named parts, in buffer order, covering it exactly (one part `obs` of `shape` for
+    /// an observation of one piece).
+    pub parts: Vec<ObsPart>,
 }
 
 impl ObservationSpace {
-    /// A space of the given shape and element type.
+    /// A space of the given shape and element type, one part named `obs`.
     pub fn new(shape: Vec<usize>, dtype: DType) -> ObservationSpace {
-        ObservationSpace { shape, dtype }
+        let parts = vec![ObsPart {
+            name: "obs".into(),
+            shape: shape.clone(),
+            offset: 0,
+        }];
+        ObservationSpace {
+            shape,
+            dtype,
+            parts,
+        }
+    }
+
+    /// A flat space made of `parts` (name, shape), laid out one after the other.
+    pub fn with_parts(dtype: DType, parts: &[(&str, &[usize])]) -> ObservationSpace {
+        let mut offset = 0;
+        let parts: Vec<ObsPart> = parts
+            .iter()
+            .map(|(name, shape)| {
+                let p = ObsPart {
+                    name: (*name).to_string(),
+                    shape: shape.to_vec(),
+                    offset,
+                };
+                offset += p.len();
+                p
+            })
+            .collect();
+        ObservationSpace {
+            shape: vec![offset],
+            dtype,
+            parts,
+        }
+    }
+
+    /// The part called `name`.
+    pub fn part(&self, name: &str) -> Option<&ObsPart> {
+        self.parts.iter().find(|p| p.name == name)
     }
 
     /// The number of elements of one observation.
@@ -352,7 +422,15 @@ impl ObservationSpace {
 
 impl std::fmt::Display for ObservationSpace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}{:?}", self.dtype, self.shape)
+        if self.parts.len() <= 1 {
+            return write!(f, "{}{:?}", self.dtype, self.shape);
+        }
+        write!(f, "{}{{", self.dtype)?;
+        for (i, p) in self.parts.iter().enumerate() {
+            let sep = if i == 0 { "" } else { ", " };
+            write!(f, "{sep}{}: {:?}", p.name, p.shape)?;
+        }
+        f.write_str("}")
     }
 }
 
@@ -360,6 +438,23 @@ impl std::fmt::Display for ObservationSpace {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn parts_lie_one_after_the_other_and_cover_the_buffer() {
+        let s =
+            ObservationSpace::with_parts(DType::U8, &[("image", &[7, 7, 4]), ("mission", &[10])]);
+        assert_eq!(s.len(), 206);
+        let mission = s.part("mission").unwrap();
+        assert_eq!((mission.offset, mission.len()), (196, 10));
+        let buf: Vec<u8> = (0..206).map(|i| i as u8).collect();
+        assert_eq!(mission.of(&buf)[0], 196);
+        assert!(s.part("text").is_none());
+        assert_eq!(s.to_string(), "u8{image: [7, 7, 4], mission: [10]}");
+        let one = ObservationSpace::new(vec![7, 7, 3], DType::U8);
+        assert_eq!(one.parts.len(), 1);
+        assert_eq!(one.parts[0].shape, vec![7, 7, 3]);
+        assert_eq!(one.to_string(), "u8[7, 7, 3]");
+    }
 
     #[test]
     fn samples_belong_to_their_space() {

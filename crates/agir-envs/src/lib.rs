@@ -31,6 +31,6 @@ pub mod params;
 pub mod registry;
 pub mod spec;
 
-pub use params::{ForbiddenRoomsParams, GridParams, TextGameParams};
+pub use params::{FetchAttrParams, ForbiddenRoomsParams, GridParams, TextGameParams};
 pub use registry::{entries, lookup, make, AnyEnv, Entry, Family, TextGame};
 pub use spec::{EnvError, EnvSpec};

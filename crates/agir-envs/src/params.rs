@@ -91,3 +91,27 @@ impl Default for TextGameParams {
         }
     }
 }
+
+/// FetchAttr, HIGhER's room (thesis 4.6.1): which objects episodes draw, the order of a
+/// description's adjectives, and the step limit. The room's size and object count are the id's.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FetchAttrParams {
+    /// `train` (the 240 training objects), `test` (the 60 held-out ones) or `all` (300).
+    pub split: String,
+    /// `shuffled` (colour, size, shade in a random order, the noun last: the thesis) or
+    /// `fixed` (`colour type shade size`: the later code).
+    pub attribute_order: String,
+    /// Steps before the episode is cut.
+    pub max_steps: u32,
+}
+
+impl Default for FetchAttrParams {
+    fn default() -> Self {
+        FetchAttrParams {
+            split: "train".into(),
+            attribute_order: "shuffled".into(),
+            max_steps: 40,
+        }
+    }
+}

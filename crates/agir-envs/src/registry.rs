@@ -3,10 +3,11 @@
 use std::sync::Arc;
 
 use agir_core::{ActionSpace, Env, ObservationSpace};
-use agir_grid::envs::{ForbiddenRooms, GridEnv, Rewardless};
+use agir_grid::envs::fetch_attr::{AttributeOrder, Split};
+use agir_grid::envs::{FetchAttr, FetchAttrConfig, ForbiddenRooms, GridEnv, Rewardless};
 use agir_text::{ActionSet, Game, RewardKind, TextEnv, TextEnvConfig, Vocabulary};
 
-use crate::params::{ForbiddenRoomsParams, GridParams, TextGameParams};
+use crate::params::{FetchAttrParams, ForbiddenRoomsParams, GridParams, TextGameParams};
 use crate::spec::{EnvError, EnvSpec};
 
 /// The id of the DQN-F maze.
@@ -23,6 +24,8 @@ pub enum Family {
     ForbiddenRooms,
     /// A TextWorld game ([`TextGameParams`]).
     Text,
+    /// HIGhER's FetchAttr room ([`FetchAttrParams`]).
+    FetchAttr,
 }
 
 impl Family {
@@ -31,6 +34,7 @@ impl Family {
         match self {
             Family::Grid => &["rewardless", "view_size"],
             Family::ForbiddenRooms => &["size", "zones", "frames", "max_steps"],
+            Family::FetchAttr => &["split", "attribute_order", "max_steps"],
             Family::Text => &[
                 "game",
                 "world_size",
@@ -60,7 +64,33 @@ pub struct Entry {
     pub description: &'static str,
 }
 
-const OWN: [Entry; 2] = [
+/// The FetchAttr rooms: id, grid side with its walls, objects.
+pub const FETCH_ATTR: [(&str, usize, usize); 3] = [
+    ("MiniGrid-FetchAttr-10x10-N10-v0", 12, 10),
+    ("MiniGrid-FetchAttr-11x11-N10-v0", 13, 10),
+    ("MiniGrid-FetchAttr-6x6-N6-v0", 8, 6),
+];
+
+const OWN: [Entry; 5] = [
+    Entry {
+        id: FETCH_ATTR[0].0,
+        aliases: &["fetch-attr"],
+        family: Family::FetchAttr,
+        description: "HIGhER's room (thesis 4.6.1): 10 objects of 4 attributes on a 10x10 floor, \
+                      a language instruction, one pickup; the thesis' setting",
+    },
+    Entry {
+        id: FETCH_ATTR[1].0,
+        aliases: &[],
+        family: Family::FetchAttr,
+        description: "FetchAttr on the later code's 11x11 floor, 10 objects",
+    },
+    Entry {
+        id: FETCH_ATTR[2].0,
+        aliases: &[],
+        family: Family::FetchAttr,
+        description: "FetchAttr on the later code's small 6x6 floor, 6 objects",
+    },
     Entry {
         id: FORBIDDEN_ROOMS,
         aliases: &["forbidden-rooms"],
@@ -77,8 +107,8 @@ const OWN: [Entry; 2] = [
     },
 ];
 
-/// Every registered environment: the MiniGrid levels in `agir_grid`'s order, then
-/// ForbiddenRooms and the text games.
+/// Every registered environment: the MiniGrid levels in `agir_grid`'s order, then the
+/// FetchAttr rooms, ForbiddenRooms and the text games.
 pub fn entries() -> Vec<Entry> {
     agir_grid::envs::ENVS
         .iter()
@@ -132,6 +162,8 @@ pub enum AnyEnv {
     ForbiddenRooms(ForbiddenRooms),
     /// A text game.
     Text(Box<TextGame>),
+    /// A FetchAttr room.
+    FetchAttr(FetchAttr),
 }
 
 impl AnyEnv {
@@ -142,6 +174,7 @@ impl AnyEnv {
             AnyEnv::Rewardless(e) => e.action_space(),
             AnyEnv::ForbiddenRooms(e) => e.action_space(),
             AnyEnv::Text(g) => g.env.action_space(),
+            AnyEnv::FetchAttr(e) => e.action_space(),
         }
     }
 
@@ -152,6 +185,7 @@ impl AnyEnv {
             AnyEnv::Rewardless(e) => e.observation_space(),
             AnyEnv::ForbiddenRooms(e) => e.observation_space(),
             AnyEnv::Text(g) => g.env.observation_space(),
+            AnyEnv::FetchAttr(e) => e.observation_space(),
         }
     }
 }
@@ -173,7 +207,47 @@ pub fn make(spec: &EnvSpec) -> Result<AnyEnv, EnvError> {
             &spec.params(entry.id)?,
         )?)),
         Family::Text => Ok(AnyEnv::Text(Box::new(text_game(&spec.params(entry.id)?)?))),
+        Family::FetchAttr => Ok(AnyEnv::FetchAttr(fetch_attr(
+            entry.id,
+            &spec.params(entry.id)?,
+        )?)),
     }
+}
+
+/// The FetchAttr room `id` with `p`'s split, order and step limit.
+pub fn fetch_attr(id: &str, p: &FetchAttrParams) -> Result<FetchAttr, EnvError> {
+    let err = |m: String| build_error(id, m);
+    let &(_, size, objects) = FETCH_ATTR
+        .iter()
+        .find(|f| f.0 == id)
+        .ok_or_else(|| err("not a FetchAttr room".into()))?;
+    let split = match p.split.as_str() {
+        "train" => Split::Train,
+        "test" => Split::Test,
+        "all" => Split::All,
+        other => {
+            return Err(err(format!(
+                "split: unknown `{other}` (train, test or all)"
+            )))
+        }
+    };
+    let order = match p.attribute_order.as_str() {
+        "shuffled" => AttributeOrder::Shuffled,
+        "fixed" => AttributeOrder::Fixed,
+        other => {
+            return Err(err(format!(
+                "attribute_order: unknown `{other}` (shuffled or fixed)"
+            )))
+        }
+    };
+    FetchAttr::new(FetchAttrConfig {
+        size,
+        objects,
+        split,
+        order,
+        max_steps: p.max_steps,
+    })
+    .map_err(|e| err(e.to_string()))
 }
 
 fn build_error(id: &str, e: impl std::fmt::Display) -> EnvError {
@@ -301,6 +375,10 @@ mod tests {
                 Family::Text,
                 serde_json::to_value(TextGameParams::default()),
             ),
+            (
+                Family::FetchAttr,
+                serde_json::to_value(FetchAttrParams::default()),
+            ),
         ] {
             let mut listed: Vec<String> = family.params().iter().map(|s| s.to_string()).collect();
             listed.sort();
@@ -339,6 +417,15 @@ mod tests {
         assert!(e.contains("reward_less") && e.contains("rewardless"), "{e}");
         let bad = EnvSpec::new(FORBIDDEN_ROOMS).with("size", "big");
         assert!(make(&bad).is_err());
+        let fetch = EnvSpec::new("fetch-attr").with("split", "test");
+        let AnyEnv::FetchAttr(f) = make(&fetch).unwrap() else {
+            panic!("not a FetchAttr room")
+        };
+        assert_eq!(f.pool().len(), 60);
+        assert_eq!(f.observation_space().part("mission").unwrap().len(), 10);
+        let bad = EnvSpec::new("MiniGrid-FetchAttr-6x6-N6-v0").with("split", "held-out");
+        let e = make(&bad).err().unwrap().to_string();
+        assert!(e.contains("train, test or all"), "{e}");
         let bad = EnvSpec::new(TEXT_WORLD).with("actions", "all");
         let e = make(&bad).err().unwrap().to_string();
         assert!(e.contains("verb-object"), "{e}");

@@ -142,8 +142,10 @@ fn layout_prints_replayable_initial_states() {
 #[test]
 fn envs_lists_every_id_and_unknown_ids_get_suggestions() {
     let out = stdout(&agir(&["envs"]));
-    // Every MiniGrid level, then ForbiddenRooms and the text games: all a preset can name.
-    assert_eq!(out.lines().count(), agir_grid::envs::ENVS.len() + 2);
+    // Every MiniGrid level, then the FetchAttr rooms, ForbiddenRooms and the text games: all
+    // a preset can name.
+    assert_eq!(out.lines().count(), agir_grid::envs::ENVS.len() + 5);
+    assert!(out.contains("MiniGrid-FetchAttr-10x10-N10-v0") && out.contains("mission: [10]"));
     assert!(out.contains("ForbiddenRooms-v0") && out.contains("Discrete(15)"));
     assert!(out.contains("TextWorld-v0") && out.contains("params game, world_size"));
     assert!(
