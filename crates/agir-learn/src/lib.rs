@@ -8,6 +8,7 @@
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
 //! - [`config`]: what config checks share (every problem at once, size limits).
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
+//! - [`higher`]: HIGhER (thesis ch. 4): so far the instruction generator's language metrics.
 //! - [`impala`]: IMPALA actor-critic with V-trace, actors on threads, the RIDE/TorchBeast
 //!   MiniGrid network, intrinsic rewards plugged in.
 //! - [`intrinsic`]: intrinsic rewards behind one interface: DoWhaM (thesis 3.4), COUNT, RND,
@@ -31,6 +32,7 @@ pub mod atomic;
 pub mod checkpoint;
 pub mod config;
 pub mod dqn;
+pub mod higher;
 pub mod impala;
 pub mod intrinsic;
 pub mod losses;
