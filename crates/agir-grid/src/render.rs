@@ -394,6 +394,93 @@ pub fn render_world(world: &GridWorld, tile: usize, highlight_view: bool) -> Fra
     frame
 }
 
+/// A FetchAttr object's colour at its shade: very light and light blended towards white,
+/// neutral as the colour, dark and very dark darkened.
+fn shaded(colour: [u8; 3], shade: u8) -> [u8; 3] {
+    let towards_white = |f: f32| colour.map(|v| (f32::from(v) + (255.0 - f32::from(v)) * f) as u8);
+    match shade {
+        0 => towards_white(0.55),
+        1 => towards_white(0.28),
+        2 => colour,
+        3 => scale(colour, 0.62),
+        _ => scale(colour, 0.36),
+    }
+}
+
+/// Paints a FetchAttr key or ball over the tile: its size is the glyph's size (tiny 45 % of
+/// the full glyph ... giant 100 %), its shade the colour's brightness.
+fn draw_fetch_object(canvas: &mut TileCanvas, o: &crate::envs::fetch_attr::FetchObject) {
+    use crate::envs::fetch_attr::FetchKind;
+    let rgb = Color::from_index(o.colour).map_or(GREY, Color::rgb);
+    let c = shaded(rgb, o.shade);
+    let k = [0.45, 0.6, 0.74, 0.87, 1.0][(o.size as usize).min(4)];
+    let at = |v: f32| 0.5 + (v - 0.5) * k;
+    let rect = |x0: f32, x1: f32, y0: f32, y1: f32| Shape::rect(at(x0), at(x1), at(y0), at(y1));
+    let circle = |cx: f32, cy: f32, r: f32| Shape::circle(at(cx), at(cy), r * k);
+    match o.kind {
+        FetchKind::Key => {
+            canvas.fill(rect(0.50, 0.63, 0.31, 0.88), c);
+            canvas.fill(rect(0.38, 0.50, 0.59, 0.66), c);
+            canvas.fill(rect(0.38, 0.50, 0.81, 0.88), c);
+            canvas.fill(circle(0.56, 0.28, 0.19), c);
+            canvas.fill(circle(0.56, 0.28, 0.064), BLACK);
+        }
+        FetchKind::Ball => canvas.fill(circle(0.5, 0.5, 0.40), c),
+    }
+}
+
+/// Draws a FetchAttr room as [`render_world`] draws a grid world: grey border walls, each
+/// object with its size as the glyph's size and its shade as its brightness (both invisible in
+/// MiniGrid's renderer), the agent as a red triangle, and its 7 x 7 view highlighted (the view
+/// is see-through). `tile` pixels per cell.
+pub fn render_fetch_attr(env: &crate::envs::FetchAttr, tile: usize) -> Frame {
+    use crate::envs::fetch_attr::VIEW;
+    let size = env.config().size;
+    let mut frame = Frame::new(size * tile, size * tile);
+    let objects: HashMap<Pos, crate::envs::fetch_attr::FetchObject> = env.objects().collect();
+    let (agent, dir) = env.agent();
+    let (dx, dy) = DIR_TO_VEC[dir as usize & 3];
+    let (rx, ry) = (-dy, dx);
+    let half = (VIEW / 2) as i32;
+    let mut lit = vec![false; size * size];
+    for i in 0..VIEW as i32 {
+        for j in 0..VIEW as i32 {
+            let ahead = VIEW as i32 - 1 - j;
+            let p = Pos::new(
+                agent.x + dx * ahead + rx * (i - half),
+                agent.y + dy * ahead + ry * (i - half),
+            );
+            if p.x >= 0 && p.y >= 0 && (p.x as usize) < size && (p.y as usize) < size {
+                lit[p.y as usize * size + p.x as usize] = true;
+            }
+        }
+    }
+    for y in 0..size {
+        for x in 0..size {
+            let p = Pos::new(x as i32, y as i32);
+            let mut canvas = TileCanvas::new(tile);
+            canvas.fill(Shape::rect(0.0, GRID_LINE, 0.0, 1.0), GREY);
+            canvas.fill(Shape::rect(0.0, 1.0, 0.0, GRID_LINE), GREY);
+            let wall = x == 0 || y == 0 || x == size - 1 || y == size - 1;
+            if wall {
+                draw_object(&mut canvas, &Object::WALL);
+            } else if let Some(o) = objects.get(&p) {
+                draw_fetch_object(&mut canvas, o);
+            }
+            if p == agent {
+                canvas.fill(agent_triangle(dir), AGENT_RED);
+            }
+            let pixels = canvas.finish(tile, lit[y * size + x]);
+            for row in 0..tile {
+                let dst = 3 * ((y * tile + row) * frame.width + x * tile);
+                frame.rgb[dst..dst + 3 * tile]
+                    .copy_from_slice(&pixels[3 * row * tile..3 * (row + 1) * tile]);
+            }
+        }
+    }
+    frame
+}
+
 // ---------------------------------------------------------------------------------------------
 // Files
 

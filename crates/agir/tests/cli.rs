@@ -661,3 +661,34 @@ fn repro_dowham_status_reads_progress_and_writes_nothing() {
     assert!(!out.join("dowham").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn render_draws_fetch_attr_rooms_with_their_mission() {
+    let png = tmp("fetch.png");
+    let o = agir(&[
+        "render",
+        "fetch-attr",
+        "--seed",
+        "3",
+        "--out",
+        png.to_str().unwrap(),
+        "--tile",
+        "8",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = stdout(&o);
+    assert!(s.contains("mission: ") && s.contains("(96x96)"), "{s}");
+    assert!(std::fs::metadata(&png).unwrap().len() > 100);
+    let gif = tmp("fetch.gif");
+    let o = agir(&[
+        "render",
+        "MiniGrid-FetchAttr-6x6-N6-v0",
+        "--out",
+        gif.to_str().unwrap(),
+        "--steps",
+        "10",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_file(png);
+    let _ = std::fs::remove_file(gif);
+}
