@@ -280,14 +280,22 @@ impl Experiment for Dowham {
             resume: true,
         };
         let o = crate::envs::train_impala(&run.config, opts)?;
-        eprintln!(
-            "{} seed {}: {} frames, last-100 return {:.3}, {:.0} frames/s",
-            self.methods[run.method],
-            run.seed,
-            o.frames,
-            o.recent_return(100),
-            o.sps
-        );
+        if o.episodes.is_empty() && o.sps == 0.0 {
+            // A finished run, only read back.
+            eprintln!(
+                "{} seed {}: already trained ({} frames)",
+                self.methods[run.method], run.seed, o.frames
+            );
+        } else {
+            eprintln!(
+                "{} seed {}: {} frames, last-100 return {:.3}, {:.0} frames/s",
+                self.methods[run.method],
+                run.seed,
+                o.frames,
+                o.recent_return(100),
+                o.sps
+            );
+        }
         read_run(&run.dir)
     }
 
