@@ -416,7 +416,7 @@ mod layer_tests {
         // A key of the shipped base is found there.
         assert_eq!(
             locate(&path, "policy_lag"),
-            Some(("experiments/impala-none.toml".into(), 16))
+            Some(("experiments/impala-none.toml".into(), 17))
         );
     }
 
