@@ -89,3 +89,47 @@ pub trait GoalTeacher: Send + Sync {
         false
     }
 }
+
+/// A goal described by attributes (FetchAttr's `[type, colour, shade, size]` codes, as its
+/// observation writes them).
+pub type Attributes = [u8; 4];
+
+/// An environment whose instruction names a goal by its attributes and which, when an episode
+/// ends on another goal than the instructed one, says which (HIGhER's hindsight signal, thesis
+/// 4.4): what hindsight relabelling rewrites the instruction from. The instruction's tokens
+/// are the observation part [`HindsightGoals::INSTRUCTION`]; the learner rewrites that part of
+/// stored observations with [`HindsightGoals::describe`].
+pub trait HindsightGoals {
+    /// The name of the observation part holding the instruction's tokens.
+    const INSTRUCTION: &'static str = "mission";
+
+    /// The attributes of the instructed goal of the current episode.
+    fn instructed_goal(&self) -> Attributes;
+
+    /// After a step that ended the episode on another goal than the instructed one (a wrong
+    /// pickup): the attributes of the goal achieved. `None` otherwise: running, success,
+    /// time-out.
+    fn achieved_goal(&self) -> Option<Attributes>;
+
+    /// The instruction tokens describing `goal`, as the observation's instruction part holds
+    /// them, in a form (template, word order) drawn from `rng`.
+    fn describe(&self, goal: Attributes, rng: &mut dyn RngCore) -> Vec<u8>;
+
+    /// The token of each attribute's word in the instruction vocabulary, in attribute order
+    /// (for scoring generated instructions: thesis 4.6.2.2).
+    fn attribute_tokens(&self, goal: Attributes) -> [u8; 4];
+
+    /// The instruction vocabulary: the word of each token id.
+    fn vocabulary(&self) -> &[&'static str];
+
+    /// The token that starts an instruction.
+    fn start_token(&self) -> u8;
+
+    /// The token that ends an instruction.
+    fn end_token(&self) -> u8;
+
+    /// The token that pads instructions (not a word).
+    fn padding_token(&self) -> u8 {
+        0
+    }
+}

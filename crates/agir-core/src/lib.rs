@@ -36,6 +36,6 @@ pub mod wrappers;
 
 pub use env::{Env, EnvExt, Step};
 pub use feedback::Feedback;
-pub use inspect::{FullState, GoalOutcome, GoalTeacher, LevelView};
+pub use inspect::{Attributes, FullState, GoalOutcome, GoalTeacher, HindsightGoals, LevelView};
 pub use space::{Action, ActionSpace, DType, ObsPart, ObservationSpace, SpaceError};
 pub use vector::VecEnv;

@@ -54,6 +54,9 @@ fn path_to_face(e: &FetchAttr, goal: Pos) -> Option<Vec<u32>> {
 /// Walks to the object at `goal` and picks it up; returns the last observation and step.
 fn fetch(e: &mut FetchAttr, goal: Pos) -> Option<(Vec<u8>, agir_core::Step)> {
     let path = path_to_face(e, goal)?;
+    // The environment's own planner finds a path as short.
+    assert_eq!(e.plan_to_face(goal).map(|p| p.len()), Some(path.len()));
+    let path = e.plan_to_face(goal)?;
     if path.len() + 1 > e.config().max_steps as usize {
         return None;
     }

@@ -9,6 +9,7 @@ use std::path::Path;
 
 use agir_core::Env;
 use agir_learn::dqn::{self, DqnAgent, DqnConfig};
+use agir_learn::higher::HigherConfig;
 use agir_learn::impala::{self, ImpalaConfig, Learner};
 use agir_learn::ppo::PpoConfig;
 use agir_learn::progress::ProgressMode;
@@ -27,10 +28,17 @@ pub enum Algorithm {
     Impala,
     /// PPO with an optional intrinsic reward.
     Ppo,
+    /// HIGhER's goal-conditioned DQN with a relabelling method (thesis ch. 4), on FetchAttr.
+    Higher,
 }
 
 /// Every algorithm, in `agir presets` order.
-pub const ALGORITHMS: [Algorithm; 3] = [Algorithm::Dqn, Algorithm::Impala, Algorithm::Ppo];
+pub const ALGORITHMS: [Algorithm; 4] = [
+    Algorithm::Dqn,
+    Algorithm::Impala,
+    Algorithm::Ppo,
+    Algorithm::Higher,
+];
 
 impl Algorithm {
     /// The name presets use (`algorithm = "dqn"`).
@@ -39,6 +47,7 @@ impl Algorithm {
             Algorithm::Dqn => "dqn",
             Algorithm::Impala => "impala",
             Algorithm::Ppo => "ppo",
+            Algorithm::Higher => "higher",
         }
     }
 
@@ -67,6 +76,8 @@ pub enum RunConfig {
     Impala(ImpalaConfig),
     /// PPO.
     Ppo(PpoConfig),
+    /// HIGhER.
+    Higher(HigherConfig),
 }
 
 impl RunConfig {
@@ -81,7 +92,7 @@ impl RunConfig {
             Some(toml::Value::String(name)) => Some(Algorithm::from_name(&name)?),
             Some(other) => {
                 return Err(LabError::Preset(format!(
-                    "algorithm must be a string (dqn, impala or ppo), got {other}"
+                    "algorithm must be a string (dqn, impala, ppo or higher), got {other}"
                 )))
             }
             None => None,
@@ -92,6 +103,7 @@ impl RunConfig {
                 Algorithm::Dqn => RunConfig::Dqn(DqnConfig::from_toml(&rest)?),
                 Algorithm::Impala => RunConfig::Impala(ImpalaConfig::from_toml(&rest)?),
                 Algorithm::Ppo => RunConfig::Ppo(PpoConfig::from_toml(&rest)?),
+                Algorithm::Higher => RunConfig::Higher(HigherConfig::from_toml(&rest)?),
             })
         };
         if let Some(a) = named {
@@ -140,6 +152,7 @@ impl RunConfig {
             RunConfig::Dqn(_) => Algorithm::Dqn,
             RunConfig::Impala(_) => Algorithm::Impala,
             RunConfig::Ppo(_) => Algorithm::Ppo,
+            RunConfig::Higher(_) => Algorithm::Higher,
         }
     }
 
@@ -149,6 +162,7 @@ impl RunConfig {
             RunConfig::Dqn(c) => c.seed,
             RunConfig::Impala(c) => c.seed,
             RunConfig::Ppo(c) => c.seed,
+            RunConfig::Higher(c) => c.seed,
         }
     }
 
@@ -158,6 +172,7 @@ impl RunConfig {
             RunConfig::Dqn(c) => c.seed = seed,
             RunConfig::Impala(c) => c.seed = seed,
             RunConfig::Ppo(c) => c.seed = seed,
+            RunConfig::Higher(c) => c.seed = seed,
         }
     }
 
@@ -167,6 +182,7 @@ impl RunConfig {
             RunConfig::Dqn(c) => c.to_toml(),
             RunConfig::Impala(c) => c.to_toml(),
             RunConfig::Ppo(c) => c.to_toml(),
+            RunConfig::Higher(c) => c.to_toml().unwrap_or_default(),
         }
     }
 
@@ -187,6 +203,7 @@ impl RunConfig {
             RunConfig::Dqn(c) => envs::dqn_grid_env(c).map(drop),
             RunConfig::Impala(c) => envs::grid_env(&c.env).map(drop),
             RunConfig::Ppo(c) => envs::grid_env(&c.env).map(drop),
+            RunConfig::Higher(c) => envs::fetch_attr_env(c, &c.train_split).map(drop),
         }
     }
 }
@@ -251,11 +268,58 @@ pub fn train(
                 ("success_rate", share(recent.iter().map(|e| e.success))),
             ]
         }
+        RunConfig::Higher(c) => {
+            let start = run_dir::prepare(
+                dir,
+                &c.to_toml().map_err(LabError::Config)?,
+                resume,
+                same,
+                "loop.json",
+            )?;
+            let opts = agir_learn::higher::RunOptions {
+                run_dir: Some(dir),
+                progress,
+                resume: start == Start::Resume,
+                stop_at: None,
+            };
+            let o = envs::train_higher(c, opts)?;
+            higher_report(&o)
+        }
     };
     let mut result = report_json(&report);
     result.insert("algorithm".into(), cfg.algorithm().name().into());
     run_dir::write_json(&dir.join("result.json"), &serde_json::Value::Object(result))?;
     Ok(report)
+}
+
+/// The lines of a HIGhER run's outcome.
+pub fn higher_report(o: &agir_learn::higher::TrainOutcome) -> Report {
+    vec![
+        ("frames", o.frames as f64),
+        ("grad_steps", o.grad_steps as f64),
+        ("sps", o.sps),
+        ("train_success_rate", o.final_train_success(5)),
+        ("success_rate", o.eval_train),
+        ("success_rate_held_out", o.eval_test),
+    ]
+}
+
+/// Greedy episodes of a trained HIGhER run on the training and on the held-out objects.
+fn eval_higher(cfg: &HigherConfig, dir: &Path, episodes: u64) -> Result<Report, LabError> {
+    let mut train_env = envs::fetch_attr_env(cfg, "train")?;
+    let mut test_env = envs::fetch_attr_env(cfg, "test")?;
+    let cfg = HigherConfig {
+        eval_episodes: episodes,
+        ..cfg.clone()
+    };
+    let (train, test) =
+        agir_learn::higher::train::evaluate_saved(&cfg, dir, &mut train_env, &mut test_env)
+            .map_err(LabError::Run)?;
+    Ok(vec![
+        ("eval_episodes", episodes as f64),
+        ("success_rate", train),
+        ("success_rate_held_out", test),
+    ])
 }
 
 /// Counts (frames, steps, episodes) are integers in `result.json`; the rest are numbers.
@@ -372,7 +436,7 @@ pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
     let checkpoint = dir.join("checkpoint");
     // DQN keeps its final networks in the run directory, IMPALA its checkpoint directory.
     let saved = match cfg.algorithm() {
-        Algorithm::Dqn => dir.join("q.safetensors"),
+        Algorithm::Dqn | Algorithm::Higher => dir.join("q.safetensors"),
         _ => checkpoint.join("loop.json"),
     };
     // PPO saves its policy when training ends; IMPALA at every checkpoint.
@@ -384,6 +448,7 @@ pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
                 Algorithm::Ppo => " yet: PPO writes it when training ends",
                 Algorithm::Dqn => " yet: DQN writes it when training ends",
                 Algorithm::Impala => " yet: train it until its first checkpoint",
+                Algorithm::Higher => " yet: HIGhER writes it when training ends",
             }
         )));
     }
@@ -391,6 +456,7 @@ pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
         RunConfig::Dqn(c) => eval_dqn(c, dir, episodes),
         RunConfig::Impala(c) => eval_impala(c, &checkpoint, episodes),
         RunConfig::Ppo(c) => eval_ppo(c, &checkpoint, episodes),
+        RunConfig::Higher(c) => eval_higher(c, dir, episodes),
     }
 }
 

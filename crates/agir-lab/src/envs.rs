@@ -187,6 +187,37 @@ pub fn dqn_text_game(cfg: &DqnConfig, json: Option<String>) -> Result<DqnTextGam
     })
 }
 
+/// The FetchAttr room of a HIGhER run on `split` (`train`, `test` or `all`).
+pub fn fetch_attr_env(
+    cfg: &agir_learn::higher::HigherConfig,
+    split: &str,
+) -> Result<agir_grid::envs::FetchAttr, LabError> {
+    let spec = EnvSpec::new(cfg.env.clone())
+        .with("split", split)
+        .with("attribute_order", cfg.attribute_order.clone());
+    let entry =
+        agir_envs::registry::lookup(&spec.id).map_err(|e| LabError::Config(e.to_string()))?;
+    let params: agir_envs::FetchAttrParams = spec
+        .params(entry.id)
+        .map_err(|e| LabError::Config(e.to_string()))?;
+    agir_envs::registry::fetch_attr(entry.id, &params).map_err(|e| LabError::Config(e.to_string()))
+}
+
+/// Trains (or resumes) a HIGhER run into `opts.run_dir` (prepared and locked by the caller):
+/// training episodes on `cfg.train_split`, the final evaluation on the training and the
+/// held-out objects.
+pub fn train_higher(
+    cfg: &agir_learn::higher::HigherConfig,
+    opts: agir_learn::higher::RunOptions<'_>,
+) -> Result<agir_learn::higher::TrainOutcome, LabError> {
+    cfg.validate().map_err(LabError::Config)?;
+    let mut env = fetch_attr_env(cfg, &cfg.train_split)?;
+    let mut train_eval = fetch_attr_env(cfg, "train")?;
+    let mut test_eval = fetch_attr_env(cfg, "test")?;
+    agir_learn::higher::train(cfg, &mut env, &mut train_eval, &mut test_eval, opts)
+        .map_err(LabError::Run)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

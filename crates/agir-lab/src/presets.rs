@@ -45,7 +45,7 @@ macro_rules! preset {
 }
 
 /// Every shipped preset, in `agir presets` order.
-pub const PRESETS: [Preset; 12] = [
+pub const PRESETS: [Preset; 13] = [
     preset!("dqn-grid"),
     preset!("dqn-grid-authors"),
     preset!("dqn-f-grid"),
@@ -58,6 +58,7 @@ pub const PRESETS: [Preset; 12] = [
     preset!("impala-ride"),
     preset!("impala-amigo"),
     preset!("ppo-dowham"),
+    preset!("higher"),
 ];
 
 /// The shipped preset `name`.
@@ -323,7 +324,7 @@ mod tests {
             let table = resolve(p.text, None, 0).unwrap();
             let algo = table["algorithm"].as_str().unwrap();
             assert!(
-                ["dqn", "impala", "ppo"].contains(&algo),
+                ["dqn", "impala", "ppo", "higher"].contains(&algo),
                 "{}: {algo}",
                 p.name
             );

@@ -178,6 +178,46 @@ enum Experiment {
         #[arg(long)]
         status: bool,
     },
+    /// HIGhER on FetchAttr (thesis Fig. 4.3-4.6): goal-conditioned DQN with each relabelling
+    /// method, the same seeds; runs resume from their checkpoints when the command is run
+    /// again. Scales: smoke (a minute), cpu (about an hour per run), paper (5M steps).
+    Higher {
+        #[command(flatten)]
+        common: ReproCommon,
+        /// The methods, comma-separated: dqn, her, noisy:P (P in [0, 1]), higher, higher:K
+        /// (switched on after K positive trajectories), reward.
+        #[arg(long, default_value = "dqn,her,higher,reward")]
+        methods: String,
+        /// Environment steps per run (default: the scale's).
+        #[arg(long)]
+        frames: Option<u64>,
+        /// Override a config value of every run, e.g. --set fusion="gated_attention".
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// HIGhER's instruction generator offline (thesis Fig. 4.3, bottom): trained on growing
+    /// numbers of pairs collected by a scripted agent, scored on seen and held-out objects.
+    HigherGenerator {
+        /// Dataset sizes, increasing, comma-separated.
+        #[arg(
+            long,
+            default_value = "200,500,1000,2000,5000,10000",
+            value_delimiter = ','
+        )]
+        pairs: Vec<usize>,
+        /// Seeds 0..N.
+        #[arg(long, default_value_t = 2)]
+        seeds: u64,
+        /// Adam steps (batch 128, lr 3e-4) per dataset size.
+        #[arg(long, default_value_t = 3000)]
+        steps: usize,
+        /// Pairs in each test set (seen and unseen objects).
+        #[arg(long, default_value_t = 500)]
+        test_pairs: usize,
+        /// Output directory.
+        #[arg(long, default_value = "runs/higher-generator")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -209,6 +249,43 @@ fn experiment_of(e: Experiment, command: String) -> commands::repro::Request {
         commands::repro::Request::DqnF(exp, c.jobs)
     };
     match e {
+        Experiment::HigherGenerator {
+            pairs,
+            seeds,
+            steps,
+            test_pairs,
+            out,
+        } => commands::repro::Request::HigherGenerator(
+            agir_lab::experiments::higher_generator::HigherGenerator {
+                pairs,
+                seeds,
+                steps,
+                test_pairs,
+                out,
+                command: command.clone(),
+            },
+        ),
+        Experiment::Higher {
+            common,
+            methods,
+            frames,
+            sets,
+        } => commands::repro::Request::Higher(
+            agir_lab::experiments::higher::Higher {
+                methods: methods
+                    .split(',')
+                    .map(|m| m.trim().to_string())
+                    .filter(|m| !m.is_empty())
+                    .collect(),
+                scale: common.scale,
+                seeds: common.seeds,
+                frames,
+                sets,
+                out: common.out,
+                command: command.clone(),
+            },
+            common.jobs,
+        ),
         Experiment::DqnFGrid { common } => dqn_f(Setting::Grid, common),
         Experiment::DqnFText { common } => dqn_f(Setting::Text, common),
         Experiment::Dowham {

@@ -692,3 +692,120 @@ fn render_draws_fetch_attr_rooms_with_their_mission() {
     let _ = std::fs::remove_file(png);
     let _ = std::fs::remove_file(gif);
 }
+
+#[test]
+fn repro_higher_generator_writes_its_summary_and_refuses_bad_sizes() {
+    let out = tmp("higher-generator");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = agir(&[
+        "repro",
+        "higher-generator",
+        "--pairs",
+        "10,30",
+        "--seeds",
+        "1",
+        "--steps",
+        "5",
+        "--test-pairs",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["experiment"], "higher-generator");
+    for m in ["seen", "unseen"] {
+        for k in ["accuracy_at_10", "accuracy_at_30"] {
+            let v = &summary["methods"][m]["metrics"][k]["mean"];
+            assert!(
+                v.as_f64().is_some_and(|a| (0.0..=1.0).contains(&a)),
+                "{m} {k}: {v}"
+            );
+        }
+    }
+    assert!(out.join("fig-4.3-generator.png").is_file());
+    for (args, want) in [
+        (vec!["--pairs", "30,10"], "must increase"),
+        (vec!["--pairs", "0"], "at least 1"),
+        (vec!["--steps", "0"], "--steps"),
+    ] {
+        let mut a = vec!["repro", "higher-generator", "--out", "/nonexistent/hg"];
+        a.extend(args);
+        let o = agir(&a);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(want), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn repro_higher_smoke_writes_summary_and_figures_then_reads_finished_runs_back() {
+    let out = tmp("repro-higher");
+    let _ = std::fs::remove_dir_all(&out);
+    let args = [
+        "repro",
+        "higher",
+        "--methods",
+        "dqn,her,higher,noisy:0.5",
+        "--seeds",
+        "1",
+        "--frames",
+        "800",
+        // Acting at random throughout: successes early enough to train the generator.
+        "--set",
+        "eps_end=1.0",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = agir(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["experiment"], "higher");
+    assert_eq!(summary["frames_per_seed"], 800);
+    for m in ["dqn", "her", "higher", "noisy_0_5"] {
+        let metrics = &summary["methods"][m]["metrics"];
+        for k in [
+            "success_rate",
+            "success_rate_held_out",
+            "frames_to_30pct",
+            "replay_relabelled",
+        ] {
+            assert!(metrics[k]["mean"].as_f64().is_some(), "{m} {k}: {metrics}");
+        }
+    }
+    assert!(summary["methods"]["higher"]["metrics"]["generator_accuracy"]["mean"].is_number());
+    assert_eq!(
+        summary["methods"]["dqn"]["metrics"]["replay_relabelled"]["mean"],
+        0.0
+    );
+    for f in ["fig-4.4.png", "fig-4.3.png", "fig-4.6.png"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // Run again: every run is read back, nothing trains.
+    let o = agir(&args);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("already trained").count(), 4, "{err}");
+    for (methods, want) in [
+        ("her,oracle", "unknown method `oracle`"),
+        ("noisy:2", "probability in [0, 1]"),
+        ("higher:soon", "higher:K"),
+        ("her,her", "twice"),
+    ] {
+        let o = agir(&[
+            "repro",
+            "higher",
+            "--methods",
+            methods,
+            "--out",
+            "/nonexistent/h",
+        ]);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(want), "{methods}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -18,7 +18,8 @@
 //! attributes (an identical duplicate counts), 0 otherwise.
 
 use agir_core::{
-    env::check_discrete, ActionSpace, DType, Env, Feedback, ObservationSpace, SpaceError, Step,
+    env::check_discrete, ActionSpace, Attributes, DType, Env, Feedback, HindsightGoals,
+    ObservationSpace, SpaceError, Step,
 };
 use thiserror::Error;
 
@@ -475,6 +476,48 @@ impl FetchAttr {
         self.steps
     }
 
+    /// The shortest actions (turns and forward moves) that bring the agent in front of `cell`,
+    /// facing it, around the objects; `None` if it cannot be reached. A scripted agent's plan:
+    /// append [`action::PICKUP`] to pick the object there.
+    pub fn plan_to_face(&self, cell: Pos) -> Option<Vec<u32>> {
+        let pose = |p: Pos, d: u8| (p.y as usize * self.cfg.size + p.x as usize) * 4 + d as usize;
+        let mut parent: Vec<Option<(usize, u32)>> = vec![None; self.cfg.size * self.cfg.size * 4];
+        let start = pose(self.agent, self.dir);
+        let mut seen = vec![false; parent.len()];
+        seen[start] = true;
+        let mut queue = std::collections::VecDeque::from([(self.agent, self.dir)]);
+        while let Some((p, d)) = queue.pop_front() {
+            let (dx, dy) = DIR_TO_VEC[d as usize];
+            let ahead = Pos::new(p.x + dx, p.y + dy);
+            if ahead == cell {
+                let mut plan = Vec::new();
+                let mut at = pose(p, d);
+                while let Some((prev, a)) = parent[at] {
+                    plan.push(a);
+                    at = prev;
+                }
+                plan.reverse();
+                return Some(plan);
+            }
+            let mut next = vec![
+                (p, (d + 3) % 4, action::LEFT),
+                (p, (d + 1) % 4, action::RIGHT),
+            ];
+            if self.floor(ahead) && self.at(ahead).is_none() {
+                next.push((ahead, d, action::FORWARD));
+            }
+            for (q, e, a) in next {
+                let k = pose(q, e);
+                if !seen[k] {
+                    seen[k] = true;
+                    parent[k] = Some((pose(p, d), a));
+                    queue.push_back((q, e));
+                }
+            }
+        }
+        None
+    }
+
     fn floor(&self, p: Pos) -> bool {
         let s = self.cfg.size as i32;
         p.x >= 1 && p.y >= 1 && p.x < s - 1 && p.y < s - 1
@@ -528,6 +571,81 @@ impl FetchAttr {
             }
         }
         obs[VIEW * VIEW * CHANNELS..][..MISSION_TOKENS].copy_from_slice(&self.mission.tokens);
+    }
+}
+
+impl FetchObject {
+    /// The object of an observation code `[type, colour, shade, size]`; `None` when a code is
+    /// not one of FetchAttr's (type 5 or 6, colour below 6, shade and size below 5).
+    pub fn decode(code: Attributes) -> Option<FetchObject> {
+        let kind = match code[0] {
+            5 => FetchKind::Key,
+            6 => FetchKind::Ball,
+            _ => return None,
+        };
+        (code[1] < 6 && code[2] < 5 && code[3] < 5).then_some(FetchObject {
+            kind,
+            colour: code[1],
+            shade: code[2],
+            size: code[3],
+        })
+    }
+}
+
+impl HindsightGoals for FetchAttr {
+    fn instructed_goal(&self) -> Attributes {
+        self.target.encode()
+    }
+
+    fn achieved_goal(&self) -> Option<Attributes> {
+        self.picked
+            .filter(|&o| o != self.target)
+            .map(FetchObject::encode)
+    }
+
+    fn describe(&self, goal: Attributes, rng: &mut dyn rand::RngCore) -> Vec<u8> {
+        use rand::Rng;
+        let Some(object) = FetchObject::decode(goal) else {
+            return vec![PAD; MISSION_TOKENS];
+        };
+        let clause = rng.random_range(0..CLAUSES.len());
+        let mut order = [0usize, 1, 2];
+        for k in (1..3).rev() {
+            order.swap(k, rng.random_range(0..=k));
+        }
+        Mission::describe(object, clause, self.cfg.order, order)
+            .tokens
+            .to_vec()
+    }
+
+    fn attribute_tokens(&self, goal: Attributes) -> [u8; 4] {
+        let word = |w: &str| token(w);
+        [
+            if goal[0] == 5 {
+                word("key")
+            } else {
+                word("ball")
+            },
+            COLOURS.get(goal[1] as usize).map_or(PAD, |w| word(w)),
+            SHADES.get(goal[2] as usize).map_or(PAD, |w| word(w)),
+            SIZES.get(goal[3] as usize).map_or(PAD, |w| word(w)),
+        ]
+    }
+
+    fn vocabulary(&self) -> &[&'static str] {
+        &VOCABULARY
+    }
+
+    fn start_token(&self) -> u8 {
+        BEG
+    }
+
+    fn end_token(&self) -> u8 {
+        END
+    }
+
+    fn padding_token(&self) -> u8 {
+        PAD
     }
 }
 

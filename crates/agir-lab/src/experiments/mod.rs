@@ -8,6 +8,8 @@
 
 pub mod dowham;
 pub mod dqn_f;
+pub mod higher;
+pub mod higher_generator;
 pub mod status;
 
 use std::path::PathBuf;

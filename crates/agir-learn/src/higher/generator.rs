@@ -191,6 +191,11 @@ impl InstructionGenerator {
         (picked * mask).sum().neg() / n
     }
 
+    /// The same generator without autodiff (for decoding only).
+    pub fn without_autodiff(self) -> InstructionGenerator {
+        Module::valid(&self)
+    }
+
     /// Greedy decoding from `BEG`: the tokens of each view's sentence, `END` excluded, at most
     /// `max_len - 1` words.
     pub fn generate(&self, views: Tensor<4>) -> Vec<Vec<u32>> {
@@ -232,4 +237,79 @@ impl InstructionGenerator {
         }
         out
     }
+}
+
+/// A training pair of the generator: the view where an object was picked (`[V, V, C]` bytes,
+/// `[x][y][channel]` as the environment writes it) and the sentence describing it (`BEG`,
+/// words, `END`, padding).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pair {
+    /// The view, `V * V * C` bytes.
+    pub view: Vec<u8>,
+    /// The sentence's tokens.
+    pub sentence: Vec<u32>,
+}
+
+/// Views `[V, V, C]` bytes to a `[B, C, V, V]` float tensor (raw codes, as the reference).
+pub fn views_tensor(views: &[&[u8]], channels: usize, view: usize, device: &Device) -> Tensor<4> {
+    let cell = view * view;
+    let mut v = vec![0.0f32; views.len() * channels * cell];
+    for (b, bytes) in views.iter().enumerate() {
+        for (i, px) in bytes.chunks_exact(channels).take(cell).enumerate() {
+            for (c, &x) in px.iter().enumerate() {
+                v[(b * channels + c) * cell + i] = f32::from(x);
+            }
+        }
+    }
+    Tensor::from_data(
+        TensorData::new(v, [views.len(), channels, view, view]),
+        device,
+    )
+}
+
+/// How a generator is trained on a set of pairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeneratorTraining {
+    /// Adam steps.
+    pub steps: usize,
+    /// Pairs per step, drawn uniformly with replacement (128).
+    pub batch: usize,
+    /// Adam's learning rate (3e-4, the thesis').
+    pub lr: f64,
+    /// Seeds the initialisation, the batches and the dropout.
+    pub seed: u64,
+}
+
+/// Trains a fresh generator of `cfg` on `pairs` (which must all have sentences of one length,
+/// at least 2 tokens).
+pub fn train_generator(
+    cfg: &GeneratorConfig,
+    pairs: &[Pair],
+    t: &GeneratorTraining,
+) -> Result<InstructionGenerator, GeneratorError> {
+    use burn::optim::{AdamConfig, GradientsParams};
+    use rand::{Rng, SeedableRng};
+    let mut g = crate::nn::seeded(t.seed, |d| cfg.init(d).map(crate::nn::materialised))?;
+    let device = crate::nn::cpu(true);
+    let len = pairs.first().map_or(0, |p| p.sentence.len());
+    if pairs.is_empty() || len < 2 || pairs.iter().any(|p| p.sentence.len() != len) {
+        return Err(GeneratorError::Size);
+    }
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(t.seed ^ 0x6e6e_7261_7465);
+    let mut optim = AdamConfig::new().init();
+    for _ in 0..t.steps {
+        let batch: Vec<&Pair> = (0..t.batch.max(1))
+            .map(|_| &pairs[rng.random_range(0..pairs.len())])
+            .collect();
+        let views: Vec<&[u8]> = batch.iter().map(|p| p.view.as_slice()).collect();
+        let toks: Vec<i64> = batch
+            .iter()
+            .flat_map(|p| p.sentence.iter().map(|&x| i64::from(x)))
+            .collect();
+        let toks = Tensor::<2, Int>::from_data(TensorData::new(toks, [batch.len(), len]), &device);
+        let loss = g.loss(views_tensor(&views, cfg.channels, cfg.view, &device), toks);
+        let grads = GradientsParams::from_grads(loss.backward(), &g);
+        g = optim.step(t.lr, g, grads);
+    }
+    Ok(g)
 }

@@ -82,10 +82,37 @@ pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 /// process-wide generator, so two threads seeding and initialising at once would interleave
 /// their draws. Seeds the backend with `seed` and runs `init` while holding a process-wide lock,
 /// so the same seed always gives the same parameters whatever else runs.
+///
+/// burn initialises parameters lazily, at their first use: `init` must return them
+/// initialised, so wrap what it builds in [`materialised`] (or the draws would happen later,
+/// outside the lock, interleaved with other threads').
 pub fn seeded<T>(seed: u64, init: impl FnOnce(&Device) -> T) -> T {
-    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _guard = INIT.lock().unwrap_or_else(|e| e.into_inner());
+    let _guard = SEEDED
+        .lock()
+        .unwrap_or_else(|e: std::sync::PoisonError<_>| e.into_inner());
     let device = cpu(true);
     device.seed(seed);
     init(&device)
+}
+
+/// The process-wide lock of the backend's random generator (see [`seeded`]).
+pub static SEEDED: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// `module` with every parameter initialised now (burn defers a parameter's random draw to
+/// its first use).
+pub fn materialised<M: burn::module::Module>(module: M) -> M {
+    struct Touch;
+    impl burn::module::ModuleVisitor for Touch {
+        fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<Tensor<D>>) {
+            let _ = param.val();
+        }
+        fn visit_int<const D: usize>(
+            &mut self,
+            param: &burn::module::Param<Tensor<D, burn::tensor::Int>>,
+        ) {
+            let _ = param.val();
+        }
+    }
+    module.visit(&mut Touch);
+    module
 }

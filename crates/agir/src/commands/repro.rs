@@ -9,6 +9,10 @@ use anyhow::Result;
 pub enum Request {
     /// DQN vs DQN-F.
     DqnF(DqnF, usize),
+    /// HIGhER's relabelling methods on FetchAttr.
+    Higher(agir_lab::experiments::higher::Higher, usize),
+    /// HIGhER's generator offline.
+    HigherGenerator(agir_lab::experiments::higher_generator::HigherGenerator),
     /// DoWhaM against its baselines; `methods` is the `--methods` list, checked here.
     Dowham {
         /// The experiment (its methods filled in from `methods`).
@@ -26,6 +30,8 @@ pub enum Request {
 pub fn run(req: Request) -> Result<ExitCode> {
     let lines = match req {
         Request::DqnF(exp, jobs) => experiments::run(&exp, jobs)?,
+        Request::HigherGenerator(exp) => exp.run()?,
+        Request::Higher(exp, jobs) => experiments::run(&exp, jobs)?,
         Request::Dowham {
             mut exp,
             methods,

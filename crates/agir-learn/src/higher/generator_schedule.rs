@@ -1,0 +1,271 @@
+//! The learnt instruction generator inside a HIGhER run (thesis Algorithm 2): the positive
+//! pairs collected from successful episodes, (re)training at the schedule's dataset sizes
+//! from the current weights, the validation split and gate, and greedy relabelling sentences.
+//!
+//! A round's batches and dropout draw from streams of (seed, round) only, and the round holds
+//! the lock of [`crate::nn::seeded`], so a run's generator is the same whatever other runs
+//! train beside it (`--jobs`) and after a resume.
+
+use burn::module::Module;
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::{Int, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use super::agent::GoalLayout;
+use super::config::{GeneratorSchedule, HigherConfig};
+use super::generator::{views_tensor, GeneratorConfig, InstructionGenerator};
+use crate::optim::{ClipMode, OptimizerConfig, OptimizerKind};
+
+/// A positive pair: the view where the instructed object was picked, the instruction's
+/// tokens, and the tokens of the goal's four attribute words (for the accuracy).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PositivePair {
+    /// The single view, `V * V * C` bytes.
+    pub view: Vec<u8>,
+    /// The instruction (`BEG words END PAD...`).
+    pub sentence: Vec<u8>,
+    /// The attribute words' tokens.
+    pub words: [u8; 4],
+}
+
+/// The generator's data and schedule state (checkpointed beside its weights).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct State {
+    pairs: Vec<PositivePair>,
+    rounds: u64,
+    accuracy: Option<f64>,
+}
+
+/// The learnt generator of a `higher` run.
+pub struct LearntGenerator {
+    schedule: GeneratorSchedule,
+    cfg: GeneratorConfig,
+    seed: u64,
+    net: InstructionGenerator,
+    optim: ModuleOptimizer,
+    state: State,
+}
+
+fn adam() -> ModuleOptimizer {
+    OptimizerConfig {
+        kind: OptimizerKind::Adam,
+        ..OptimizerConfig::default()
+    }
+    .build(0.0, ClipMode::PerTensor)
+}
+
+impl LearntGenerator {
+    /// A fresh generator for views of `layout` and a vocabulary of `vocab` tokens with
+    /// `[start, end, padding]` tokens `special`.
+    pub fn new(
+        cfg: &HigherConfig,
+        layout: GoalLayout,
+        vocab: usize,
+        special: [u8; 3],
+    ) -> Result<LearntGenerator, String> {
+        let g = GeneratorConfig {
+            channels: layout.channels,
+            view: layout.view,
+            vocab,
+            beg: u32::from(special[0]),
+            end: u32::from(special[1]),
+            pad: u32::from(special[2]),
+            max_len: layout.mission_len,
+            ..GeneratorConfig::default()
+        };
+        let seed = cfg.seed ^ 0x6E0E_7A70;
+        let net = crate::nn::seeded(seed, |d| g.init(d).map(crate::nn::materialised))
+            .map_err(|e| e.to_string())?;
+        Ok(LearntGenerator {
+            schedule: cfg.generator.clone(),
+            cfg: g,
+            seed,
+            net,
+            optim: adam(),
+            state: State::default(),
+        })
+    }
+
+    /// Positive pairs collected.
+    pub fn pairs(&self) -> usize {
+        self.state.pairs.len()
+    }
+
+    /// The validation accuracy of the last round (`None` before the first).
+    pub fn accuracy(&self) -> Option<f64> {
+        self.state.accuracy
+    }
+
+    /// Whether its sentences relabel episodes now: after `switch_on` positive pairs, and while
+    /// the validation accuracy passes the gate (with a gate of 0, even untrained).
+    pub fn active(&self) -> bool {
+        self.pairs() >= self.schedule.switch_on
+            && (self.schedule.gate <= 0.0
+                || self.state.accuracy.is_some_and(|a| a >= self.schedule.gate))
+    }
+
+    /// Adds a pair from a successful episode.
+    pub fn add_pair(
+        &mut self,
+        view: &[u8],
+        sentence: &[u8],
+        _goal: agir_core::Attributes,
+        words: [u8; 4],
+    ) -> Result<(), String> {
+        self.state.pairs.push(PositivePair {
+            view: view.to_vec(),
+            sentence: sentence.to_vec(),
+            words,
+        });
+        Ok(())
+    }
+
+    /// The dataset size of round `k` (0-based): the schedule's list, then every
+    /// `retrain_every` pairs after its last size.
+    fn size_of_round(&self, k: u64) -> Option<usize> {
+        let list = &self.schedule.retrain_at;
+        match list.get(k as usize) {
+            Some(&n) => Some(n),
+            None if self.schedule.retrain_every == 0 => None,
+            None => {
+                let last = list.last().copied().unwrap_or(0);
+                let extra = k as usize + 1 - list.len();
+                Some(last + extra * self.schedule.retrain_every)
+            }
+        }
+    }
+
+    /// Trains a round when the dataset has reached the next size of the schedule.
+    pub fn maybe_retrain(&mut self, _frame: u64) -> Result<(), String> {
+        while self
+            .size_of_round(self.state.rounds)
+            .is_some_and(|n| self.pairs() >= n)
+        {
+            self.round()?;
+        }
+        Ok(())
+    }
+
+    /// One round: `steps_per_round` Adam steps on D_train (the first pairs), then the accuracy
+    /// on D_val (the last `val_share`).
+    fn round(&mut self) -> Result<(), String> {
+        let n = self.pairs();
+        let n_val = ((n as f64 * self.schedule.val_share).round() as usize).min(n - 1);
+        let n_train = n - n_val;
+        let round = self.state.rounds;
+        let seed = self.seed ^ round.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let (cfg, sched) = (self.cfg, self.schedule.clone());
+        let len = self.state.pairs[0].sentence.len();
+        let mut net = self.net.clone();
+        let mut optim = std::mem::replace(&mut self.optim, adam());
+        let pairs = &self.state.pairs[..n_train];
+        crate::nn::seeded(seed, |device| {
+            for _ in 0..sched.steps_per_round {
+                let batch: Vec<&PositivePair> = (0..sched.batch)
+                    .map(|_| &pairs[rng.random_range(0..pairs.len())])
+                    .collect();
+                let views: Vec<&[u8]> = batch.iter().map(|p| p.view.as_slice()).collect();
+                let tokens: Vec<i64> = batch
+                    .iter()
+                    .flat_map(|p| p.sentence.iter().map(|&t| i64::from(t)))
+                    .collect();
+                let tokens = Tensor::<2, Int>::from_data(
+                    TensorData::new(tokens, [batch.len(), len]),
+                    device,
+                );
+                let loss = net.loss(views_tensor(&views, cfg.channels, cfg.view, device), tokens);
+                let grads = GradientsParams::from_grads(loss.backward(), &net);
+                net = optim.step(sched.lr, net.clone(), grads);
+            }
+        });
+        self.net = net;
+        self.optim = optim;
+        self.state.rounds += 1;
+        let val = &self.state.pairs[n_train..];
+        self.state.accuracy = Some(if val.is_empty() {
+            0.0
+        } else {
+            accuracy(&self.net.valid(), &cfg, val)
+        });
+        Ok(())
+    }
+
+    /// The greedy sentence for `view`, as instruction tokens `BEG words END PAD...` of
+    /// `len` tokens.
+    pub fn generate(&self, view: &[u8], len: usize) -> Vec<u8> {
+        let device = crate::nn::cpu(false);
+        let words = self.net.valid().generate(views_tensor(
+            &[view],
+            self.cfg.channels,
+            self.cfg.view,
+            &device,
+        ));
+        sentence(&words[0], &self.cfg, len)
+    }
+
+    /// Saves the weights, the optimiser and the pairs into `dir`.
+    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
+        use std::io::Write;
+        self.net
+            .clone()
+            .save_file(dir.join("generator.bpk"))
+            .map_err(|e| format!("cannot save the generator in {}: {e:?}", dir.display()))?;
+        self.optim
+            .save(dir.join("generator_optim.bin"))
+            .map_err(|e| format!("cannot save the generator's optimiser: {e:?}"))?;
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        serde_json::to_writer(&mut gz, &self.state).map_err(|e| e.to_string())?;
+        gz.flush().map_err(|e| e.to_string())?;
+        let bytes = gz.finish().map_err(|e| e.to_string())?;
+        crate::atomic::write_atomic_at(dir.join("generator.json.gz"), &bytes)
+    }
+
+    /// Loads what [`LearntGenerator::save`] wrote.
+    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
+        self.net = self
+            .net
+            .clone()
+            .try_load_file(dir.join("generator.bpk"))
+            .map_err(|e| format!("cannot load the generator from {}: {e:?}", dir.display()))?;
+        let old = std::mem::replace(&mut self.optim, adam());
+        self.optim = old
+            .load(dir.join("generator_optim.bin"))
+            .map_err(|e| format!("cannot load the generator's optimiser: {e:?}"))?;
+        let path = dir.join("generator.json.gz");
+        let file = std::fs::File::open(&path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        self.state =
+            serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
+                .map_err(|e| format!("corrupt {}: {e}", path.display()))?;
+        Ok(())
+    }
+}
+
+/// Decoded words as instruction tokens: `BEG words END`, padded or cut to `len`.
+fn sentence(words: &[u32], cfg: &GeneratorConfig, len: usize) -> Vec<u8> {
+    let mut out = Vec::with_capacity(len);
+    out.push(cfg.beg as u8);
+    out.extend(words.iter().take(len.saturating_sub(2)).map(|&w| w as u8));
+    out.push(cfg.end as u8);
+    out.resize(len, cfg.pad as u8);
+    out.truncate(len);
+    out
+}
+
+/// The share of `pairs` whose greedy sentence names all four attribute words.
+pub fn accuracy(net: &InstructionGenerator, cfg: &GeneratorConfig, pairs: &[PositivePair]) -> f64 {
+    let device = crate::nn::cpu(false);
+    let mut hits = 0usize;
+    for chunk in pairs.chunks(256) {
+        let views: Vec<&[u8]> = chunk.iter().map(|p| p.view.as_slice()).collect();
+        let out = net.generate(views_tensor(&views, cfg.channels, cfg.view, &device));
+        hits += chunk
+            .iter()
+            .zip(&out)
+            .filter(|(p, words)| p.words.iter().all(|&w| words.contains(&u32::from(w))))
+            .count();
+    }
+    hits as f64 / pairs.len().max(1) as f64
+}

@@ -1,0 +1,165 @@
+//! HIGhER's training loop on FetchAttr: what each method stores, the generator's schedule,
+//! resume equal to an uninterrupted run, and bad configs.
+
+use agir_grid::envs::fetch_attr::Split;
+use agir_grid::envs::{FetchAttr, FetchAttrConfig};
+use agir_learn::higher::{train, HigherConfig, RunOptions, TrainOutcome};
+
+fn room(split: Split) -> FetchAttr {
+    FetchAttr::new(FetchAttrConfig {
+        split,
+        ..FetchAttrConfig::default()
+    })
+    .unwrap()
+}
+
+/// A small config: a few hundred steps, a small batch, the generator early.
+fn small(method: &str, frames: u64) -> HigherConfig {
+    let mut c = HigherConfig::from_toml(&format!(
+        "method = \"{method}\"\ntotal_frames = {frames}\nbatch_size = 16\nlog_every = {frames}\n\
+         eval_episodes = 5\neps_decay_frames = 100\neps_end = 0.5\ncheckpoint_every = 0\n\
+         [generator]\nswitch_on = 3\nretrain_at = [3, 6]\nretrain_every = 0\n\
+         steps_per_round = 5\nbatch = 8\n"
+    ))
+    .unwrap();
+    c.seed = 3;
+    c
+}
+
+/// A fresh scratch directory.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("agir-higher-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(cfg: &HigherConfig, opts: RunOptions<'_>) -> TrainOutcome {
+    let (mut env, mut a, mut b) = (room(Split::Train), room(Split::Train), room(Split::Test));
+    train(cfg, &mut env, &mut a, &mut b, opts).unwrap()
+}
+
+#[test]
+fn her_stores_a_relabelled_copy_of_every_wrong_pickup_and_dqn_none() {
+    let her = run(&small("her", 600), RunOptions::default());
+    let c = her.curve.last().unwrap().composition;
+    // [positive, negative, relabelled, time-out]: each wrong-pickup episode is stored twice,
+    // as it happened and relabelled, with the same length.
+    assert!(c[1] > 0.0, "some wrong pickups in 600 random steps: {c:?}");
+    assert!((c[1] - c[2]).abs() < 1e-12, "{c:?}");
+    assert!(c[3] > 0.0, "time-outs are stored, not relabelled: {c:?}");
+    assert!((c.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    for method in ["dqn", "reward"] {
+        let o = run(&small(method, 600), RunOptions::default());
+        let c = o.curve.last().unwrap().composition;
+        assert_eq!(c[2], 0.0, "{method} never relabels: {c:?}");
+        assert!(c[1] > 0.0);
+    }
+}
+
+#[test]
+fn the_generator_trains_at_its_schedule_and_relabels_once_switched_on() {
+    let mut cfg = small("higher", 1500);
+    cfg.eps_end = 1.0;
+    cfg.generator.switch_on = 2;
+    cfg.generator.retrain_at = vec![1, 2];
+    let o = run(&cfg, RunOptions::default());
+    let last = o.curve.last().unwrap();
+    assert!(o.pairs >= 2, "successful episodes give pairs: {}", o.pairs);
+    assert!(
+        last.generator_accuracy.is_some(),
+        "trained at 1 and 2 pairs"
+    );
+    assert!(last.generator_active);
+    let on = o.switched_on_at.expect("switched on after 2 positives");
+    assert!(on <= 1500);
+    assert!(
+        last.composition[2] > 0.0,
+        "its sentences relabel: {:?}",
+        last.composition
+    );
+    // Before the switch-on nothing is relabelled: a run that never gets there has none.
+    let mut late = small("higher", 400);
+    late.generator.switch_on = 1_000_000;
+    let o = run(&late, RunOptions::default());
+    assert_eq!(o.curve.last().unwrap().composition[2], 0.0);
+    assert!(o.switched_on_at.is_none());
+}
+
+#[test]
+fn a_resumed_run_equals_an_uninterrupted_one() {
+    for method in ["her", "higher"] {
+        let mut cfg = small(method, 900);
+        cfg.checkpoint_every = 300;
+        cfg.log_every = 100;
+        let whole_dir = scratch(&format!("{method}-whole"));
+        let whole = run(
+            &cfg,
+            RunOptions {
+                run_dir: Some(whole_dir.as_path()),
+                ..RunOptions::default()
+            },
+        );
+        let dir = scratch(&format!("{method}-resumed"));
+        let first = run(
+            &cfg,
+            RunOptions {
+                run_dir: Some(dir.as_path()),
+                stop_at: Some(300),
+                ..RunOptions::default()
+            },
+        );
+        assert!(first.frames >= 300 && first.frames < 900);
+        let resumed = run(
+            &cfg,
+            RunOptions {
+                run_dir: Some(dir.as_path()),
+                resume: true,
+                ..RunOptions::default()
+            },
+        );
+        assert_eq!(resumed.curve, whole.curve, "{method}");
+        assert_eq!(resumed.eval_train, whole.eval_train, "{method}");
+        assert_eq!(resumed.grad_steps, whole.grad_steps, "{method}");
+        let metrics = |d: &std::path::Path| {
+            let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
+            // SPS differs between the runs; every other column must agree.
+            text.lines()
+                .map(|l| {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    f.remove(5);
+                    f.join(",")
+                })
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            metrics(dir.as_path()),
+            metrics(whole_dir.as_path()),
+            "{method}"
+        );
+    }
+}
+
+#[test]
+fn bad_configs_are_refused_with_what_to_do() {
+    let e = HigherConfig::from_toml("method = \"noisy:x\"").unwrap_err();
+    assert!(e.contains("probability in [0, 1]"), "{e}");
+    let mut cfg = small("her", 10);
+    cfg.method = "oracle".into();
+    let (mut env, mut a, mut b) = (room(Split::Train), room(Split::Train), room(Split::Test));
+    let e = train(&cfg, &mut env, &mut a, &mut b, RunOptions::default()).unwrap_err();
+    assert!(e.contains("unknown method `oracle`"), "{e}");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let mut cfg = small("her", 900);
+    cfg.log_every = 100;
+    let a = run(&cfg, RunOptions::default());
+    let b = run(&cfg, RunOptions::default());
+    // Everything but the measured speed.
+    assert_eq!(
+        TrainOutcome { sps: 0.0, ..a },
+        TrainOutcome { sps: 0.0, ..b }
+    );
+}
