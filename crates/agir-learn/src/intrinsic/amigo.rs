@@ -215,7 +215,7 @@ impl Teacher {
     /// A teacher initialised from `seed`.
     pub fn new(cfg: AmigoConfig, seed: u64) -> Result<Teacher, IntrinsicError> {
         cfg.validate()?;
-        let net = seeded(seed, TeacherNet::new);
+        let net = seeded(seed, |d| crate::nn::materialised(TeacherNet::new(d)));
         Ok(Teacher {
             schedule: ThresholdSchedule::new(&cfg),
             cfg,
