@@ -725,6 +725,38 @@ fn repro_higher_generator_writes_its_summary_and_refuses_bad_sizes() {
         }
     }
     assert!(out.join("fig-4.3-generator.png").is_file());
+    assert!(out.join("fig-4.7.png").is_file());
+    let unseen = &summary["methods"]["unseen"]["metrics"];
+    let fidelity = unseen["fidelity_at_30"]["mean"].as_f64().unwrap();
+    assert!((0.0..=4.0).contains(&fidelity), "{fidelity}");
+    for m in [
+        "ngram_generated",
+        "ngram_randomized_truth",
+        "ngram_random_attributes",
+    ] {
+        for n in 1..=4 {
+            let v = summary["methods"][m]["metrics"][format!("ngram_{n}")]["mean"].as_f64();
+            assert!(
+                v.is_some_and(|v| (0.0..=1.0).contains(&v)),
+                "{m} {n}: {v:?}"
+            );
+        }
+    }
+    // The randomized truth keeps every attribute word (only the clause may change): it bounds
+    // random attributes from above.
+    let uni = |m: &str| {
+        summary["methods"][m]["metrics"]["ngram_1"]["mean"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        uni("ngram_randomized_truth") > uni("ngram_random_attributes"),
+        "{} vs {}",
+        uni("ngram_randomized_truth"),
+        uni("ngram_random_attributes")
+    );
+    let table = std::fs::read_to_string(out.join("table-4.2.md")).unwrap();
+    assert_eq!(table.matches("\n| 10 |").count(), 2, "{table}");
     for (args, want) in [
         (vec!["--pairs", "30,10"], "must increase"),
         (vec!["--pairs", "0"], "at least 1"),

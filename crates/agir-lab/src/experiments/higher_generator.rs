@@ -10,11 +10,14 @@ use std::path::PathBuf;
 
 use agir_core::seed::episode_seed;
 use agir_core::Env;
-use agir_grid::envs::fetch_attr::{action, AttributeOrder, Mission, Split, CLAUSES};
+use agir_grid::envs::fetch_attr::{
+    action, AttributeOrder, Mission, Split, BEG, CLAUSES, END, PAD, VOCABULARY,
+};
 use agir_grid::envs::{FetchAttr, FetchAttrConfig, FetchObject};
 use agir_learn::higher::generator::{
     train_generator, views_tensor, GeneratorConfig, GeneratorTraining, Pair,
 };
+use agir_learn::higher::language;
 use agir_learn::nn::cpu;
 use rand::{Rng, SeedableRng};
 
@@ -117,24 +120,106 @@ fn attribute_tokens(o: FetchObject) -> [u32; 4] {
     ]
 }
 
-/// The share of `samples` whose greedy sentence names all four attributes of their object.
-fn accuracy(
+/// The words of a sentence's tokens (start, end and padding left out).
+fn words(tokens: &[u32]) -> Vec<&'static str> {
+    tokens
+        .iter()
+        .filter(|&&t| t != u32::from(BEG) && t != u32::from(END) && t != u32::from(PAD))
+        .filter_map(|&t| VOCABULARY.get(t as usize).copied())
+        .collect()
+}
+
+/// The attribute words of FetchAttr's vocabulary (colours, types, shades, sizes).
+fn attribute_vocabulary() -> &'static [&'static str] {
+    &VOCABULARY[7..25]
+}
+
+/// The four attribute words of `o`.
+fn attribute_words(o: FetchObject) -> Vec<&'static str> {
+    attribute_tokens(o)
+        .iter()
+        .map(|&t| VOCABULARY[t as usize])
+        .collect()
+}
+
+/// What a generator says on a test set: its greedy sentence for each sample.
+fn generate_all(
     g: &agir_learn::higher::generator::InstructionGenerator,
     cfg: &GeneratorConfig,
     samples: &[Sample],
-) -> f64 {
+) -> Vec<Vec<u32>> {
     let device = cpu(false);
-    let mut hits = 0;
+    let mut out = Vec::with_capacity(samples.len());
     for chunk in samples.chunks(256) {
         let views: Vec<&[u8]> = chunk.iter().map(|s| s.pair.view.as_slice()).collect();
-        let out = g.generate(views_tensor(&views, cfg.channels, cfg.view, &device));
-        hits += chunk
-            .iter()
-            .zip(&out)
-            .filter(|(s, words)| attribute_tokens(s.object).iter().all(|t| words.contains(t)))
-            .count();
+        out.extend(g.generate(views_tensor(&views, cfg.channels, cfg.view, &device)));
     }
+    out
+}
+
+/// The share of `samples` whose sentence in `generated` names all four attributes of their
+/// object.
+fn accuracy(samples: &[Sample], generated: &[Vec<u32>]) -> f64 {
+    let hits = samples
+        .iter()
+        .zip(generated)
+        .filter(|(s, words)| attribute_tokens(s.object).iter().all(|t| words.contains(t)))
+        .count();
     hits as f64 / samples.len().max(1) as f64
+}
+
+/// Thesis 4.6.5 on a test set: mean attribute fidelity, irrelevant words and repeated
+/// attributes of the generated sentences.
+fn language(samples: &[Sample], generated: &[Vec<u32>]) -> [f64; 3] {
+    let mut sums = [0.0; 3];
+    for (s, g) in samples.iter().zip(generated) {
+        let sentence = words(g);
+        let target = attribute_words(s.object);
+        sums[0] += language::attribute_fidelity(&sentence, &target) as f64;
+        sums[1] += language::irrelevant_words(&sentence, &target, attribute_vocabulary()) as f64;
+        sums[2] += language::repeated_attributes(&sentence, attribute_vocabulary()) as f64;
+    }
+    sums.map(|x| x / samples.len().max(1) as f64)
+}
+
+/// The n-gram scores (n = 1..=4) of Fig. 4.7 on a test set: the generated sentences, the
+/// randomized ground truth (the upper bound) and random attributes (the lower bound), each
+/// against the true sentence.
+fn ngram_scores(samples: &[Sample], generated: &[Vec<u32>], seed: u64) -> [[f64; 4]; 3] {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x4E67_7261);
+    let mut sums = [[0.0; 4]; 3];
+    let mut counts = [[0usize; 4]; 3];
+    let all: Vec<FetchObject> = FetchObject::all().collect();
+    for (s, g) in samples.iter().zip(generated) {
+        let truth = words(&s.pair.sentence);
+        let clause = rng.random_range(0..CLAUSES.len());
+        let mut order = [0usize, 1, 2];
+        for k in (1..3).rev() {
+            order.swap(k, rng.random_range(0..=k));
+        }
+        let mut clause_words: Vec<&str> = CLAUSES[clause].split(' ').collect();
+        clause_words.push("a");
+        let randomized = language::randomized_truth(&truth, &clause_words, &order);
+        let other = all[rng.random_range(0..all.len())];
+        let random = Mission::describe(other, clause, AttributeOrder::Shuffled, order);
+        let random: Vec<u32> = random.tokens.iter().map(|&t| u32::from(t)).collect();
+        let candidates = [words(g), randomized, words(&random)];
+        for (c, sentence) in candidates.iter().enumerate() {
+            for n in 1..=4 {
+                if let Some(v) = language::ngram_score(sentence, &truth, n) {
+                    sums[c][n - 1] += v;
+                    counts[c][n - 1] += 1;
+                }
+            }
+        }
+    }
+    let mut out = [[0.0; 4]; 3];
+    for ((o, s), k) in out.iter_mut().zip(&sums).zip(&counts) {
+        for ((o, s), k) in o.iter_mut().zip(s).zip(k) {
+            *o = s / (*k).max(1) as f64;
+        }
+    }
+    out
 }
 
 impl HigherGenerator {
@@ -175,6 +260,12 @@ impl HigherGenerator {
         let largest = *self.pairs.last().unwrap_or(&0);
         // accuracy[seen/unseen][size][seed]
         let mut acc = vec![vec![Vec::new(); self.pairs.len()]; 2];
+        // language[metric][size][seed] on unseen objects: fidelity, irrelevant, repeated.
+        let mut lang = vec![vec![Vec::new(); self.pairs.len()]; 3];
+        // ngram[candidate][n][seed] at the largest size.
+        let mut ngram = vec![vec![Vec::new(); 4]; 3];
+        // Table 4.2: (size, truth, generated) for the first unseen samples of the first seed.
+        let mut examples: Vec<(usize, String, String)> = Vec::new();
         for &seed in &seeds {
             let train = collect(Split::Train, largest, seed, 0)?;
             let seen = collect(Split::Train, self.test_pairs, seed, 1)?;
@@ -190,8 +281,26 @@ impl HigherGenerator {
                 let g =
                     train_generator(&cfg, &pairs, &t).map_err(|e| LabError::Run(e.to_string()))?;
                 let g = g.without_autodiff();
-                acc[0][k].push(accuracy(&g, &cfg, &seen));
-                acc[1][k].push(accuracy(&g, &cfg, &unseen));
+                let on_seen = generate_all(&g, &cfg, &seen);
+                let on_unseen = generate_all(&g, &cfg, &unseen);
+                acc[0][k].push(accuracy(&seen, &on_seen));
+                acc[1][k].push(accuracy(&unseen, &on_unseen));
+                for (m, v) in language(&unseen, &on_unseen).iter().enumerate() {
+                    lang[m][k].push(*v);
+                }
+                if k + 1 == self.pairs.len() {
+                    let scores = ngram_scores(&unseen, &on_unseen, seed);
+                    for (c, row) in scores.iter().enumerate() {
+                        for (n, v) in row.iter().enumerate() {
+                            ngram[c][n].push(*v);
+                        }
+                    }
+                }
+                if seed == seeds[0] {
+                    for (s, g) in unseen.iter().zip(&on_unseen).take(2) {
+                        examples.push((n, words(&s.pair.sentence).join(" "), words(g).join(" ")));
+                    }
+                }
                 eprintln!(
                     "seed {seed}, {n} pairs: seen {:.3}, unseen {:.3}",
                     acc[0][k][acc[0][k].len() - 1],
@@ -209,6 +318,24 @@ impl HigherGenerator {
         for (m, method) in ["seen", "unseen"].iter().enumerate() {
             for (k, &n) in self.pairs.iter().enumerate() {
                 summary.insert_per_seed(method, &format!("accuracy_at_{n}"), &acc[m][k])?;
+            }
+        }
+        for (k, &n) in self.pairs.iter().enumerate() {
+            for (m, name) in ["fidelity", "irrelevant_words", "repeated_attributes"]
+                .iter()
+                .enumerate()
+            {
+                summary.insert_per_seed("unseen", &format!("{name}_at_{n}"), &lang[m][k])?;
+            }
+        }
+        let candidates = [
+            "ngram_generated",
+            "ngram_randomized_truth",
+            "ngram_random_attributes",
+        ];
+        for (c, method) in candidates.iter().enumerate() {
+            for (n, per_seed) in ngram[c].iter().enumerate() {
+                summary.insert_per_seed(method, &format!("ngram_{}", n + 1), per_seed)?;
             }
         }
         let path = summary.write(self.out.join("summary.json"))?;
@@ -237,7 +364,55 @@ impl HigherGenerator {
         .with_y_range(0.0, 1.0);
         let fig = self.out.join("fig-4.3-generator.png");
         plot::panels(&fig, &[panel])?;
-        let mut lines = vec![format!("wrote {} and {}", path.display(), fig.display())];
+        // Fig. 4.7: the n-gram scores at the largest dataset, with their bounds.
+        let largest_n = self.pairs[self.pairs.len() - 1];
+        let labels = [
+            format!("generator ({largest_n} pairs)"),
+            "randomized ground truth".to_string(),
+            "random attributes".to_string(),
+        ];
+        let series = labels
+            .iter()
+            .enumerate()
+            .map(|(c, label)| {
+                let (mean, std): (Vec<f64>, Vec<f64>) =
+                    ngram[c].iter().map(|v| crate::summary::mean_std(v)).unzip();
+                Series::new(
+                    label.clone(),
+                    vec![1.0, 2.0, 3.0, 4.0],
+                    mean,
+                    std,
+                    Colour::palette(c),
+                )
+            })
+            .collect();
+        let fig47 = self.out.join("fig-4.7.png");
+        plot::panels(
+            &fig47,
+            &[Panel::curves(
+                "n-gram score on held-out objects (Fig. 4.7)",
+                "n",
+                "share of the truth's n-grams",
+                series,
+            )
+            .with_y_range(0.0, 1.0)],
+        )?;
+        let mut table = String::from(
+            "# Generated against true instructions on held-out objects (thesis Table 4.2)\n\n\
+             | pairs | true instruction | generated |\n|---|---|---|\n",
+        );
+        for (n, truth, generated) in &examples {
+            table.push_str(&format!("| {n} | {truth} | {generated} |\n"));
+        }
+        let table_path = self.out.join("table-4.2.md");
+        crate::run_dir::write_atomic(&table_path, table.as_bytes())?;
+        let mut lines = vec![format!(
+            "wrote {}, {}, {} and {}",
+            path.display(),
+            fig.display(),
+            fig47.display(),
+            table_path.display()
+        )];
         for (k, &n) in self.pairs.iter().enumerate() {
             let (s, _) = crate::summary::mean_std(&acc[0][k]);
             let (u, _) = crate::summary::mean_std(&acc[1][k]);
