@@ -225,9 +225,15 @@ fn bench_json_lines_have_the_contract_fields() {
 
 #[test]
 fn play_refuses_a_non_terminal() {
-    let o = agir(&["play", "DoorKey-8x8-v0"]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("interactive terminal"));
+    for id in ["DoorKey-8x8-v0", "fetch-attr"] {
+        let o = agir(&["play", id]);
+        assert!(!o.status.success(), "{id}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("interactive terminal"),
+            "{id}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
 }
 
 #[test]
