@@ -254,11 +254,18 @@ impl GoalDqn {
             .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)
             .map_err(|e| e.to_string())?;
         let layout = self.layout;
-        // Targets without gradient: r + discount * Q_target(s', argmax_a Q(s', a)).
+        let d = &self.train_device;
+        let (v, t, l) = layout.inputs(&self.batch.obs, b, d);
+        let instruction = self.q.encode_instructions(t, &l);
+        // Targets without gradient: r + discount * Q_target(s', argmax_a Q(s', a)). A next state
+        // is of the same episode as its state, so it has the same instruction: the online
+        // network's code of it is reused.
         let (nv, nt, nl) = layout.inputs(&self.batch.next_obs, b, &self.act_device);
-        let next_target = self.target.forward(nv.clone(), nt.clone(), &nl);
+        let next_target = self.target.forward(nv.clone(), nt, &nl);
         let next_value = if self.cfg.double {
-            let best = self.q.valid().forward(nv, nt, &nl).argmax(1);
+            let code =
+                Tensor::<2>::from_data(instruction.clone().detach().into_data(), &self.act_device);
+            let best = self.q.valid().forward_encoded(nv, code).argmax(1);
             next_target.gather(1, best)
         } else {
             next_target.max_dim(1)
@@ -267,7 +274,6 @@ impl GoalDqn {
         let targets: Vec<f32> = (0..b)
             .map(|i| self.batch.rewards[i] + self.batch.discounts[i] * next_value[i])
             .collect();
-        let d = &self.train_device;
         let targets = Tensor::<1>::from_data(TensorData::new(targets, [b]), d);
         let weights = Tensor::<1>::from_data(TensorData::new(self.batch.weights.clone(), [b]), d);
         let actions = Tensor::<2, Int>::from_data(
@@ -277,8 +283,11 @@ impl GoalDqn {
             ),
             d,
         );
-        let (v, t, l) = layout.inputs(&self.batch.obs, b, d);
-        let q_taken = self.q.forward(v, t, &l).gather(1, actions).reshape([b]);
+        let q_taken = self
+            .q
+            .forward_encoded(v, instruction)
+            .gather(1, actions)
+            .reshape([b]);
         let delta = q_taken.clone() - targets;
         if matches!(self.buffer, Memory::Prioritized(_)) {
             let errors = to_vec(delta.clone().detach());

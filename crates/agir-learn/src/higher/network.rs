@@ -168,8 +168,15 @@ impl GoalNet {
         tokens: Tensor<2, Int>,
         lengths: &[usize],
     ) -> Tensor<2> {
-        let visual = self.encode_views(views);
         let instruction = self.encode_instructions(tokens, lengths);
+        self.forward_encoded(views, instruction)
+    }
+
+    /// Q-values `[B, actions]` of views `[B, channels, V, V]` under instruction codes
+    /// `[B, instruction]` from [`GoalNet::encode_instructions`] (for states that share an
+    /// instruction, it is encoded once).
+    pub fn forward_encoded(&self, views: Tensor<4>, instruction: Tensor<2>) -> Tensor<2> {
+        let visual = self.encode_views(views);
         let fused = match &self.gate {
             None => Tensor::cat(vec![visual.flatten(1, 3), instruction], 1),
             // One gate per visual channel, over all its positions.
