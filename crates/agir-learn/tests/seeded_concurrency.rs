@@ -113,3 +113,19 @@ fn gru_training_is_the_same_on_concurrent_threads() {
         assert_eq!(a, t.join().unwrap());
     }
 }
+
+#[test]
+fn dqn_agents_built_on_concurrent_threads_are_the_same() {
+    use agir_learn::dqn::{DqnAgent, DqnConfig};
+    fn q_values() -> Vec<f32> {
+        let cfg = DqnConfig::default();
+        let mut agent = DqnAgent::new(&cfg, 15, 3, 7).unwrap();
+        let obs: Vec<u8> = (0..3 * 7 * 7 * 3).map(|i| (i % 7) as u8).collect();
+        agent.q_values(&obs)
+    }
+    let want = q_values();
+    let handles: Vec<_> = (0..4).map(|_| std::thread::spawn(q_values)).collect();
+    for h in handles {
+        assert_eq!(h.join().unwrap(), want);
+    }
+}

@@ -143,24 +143,29 @@ impl DqnAgent {
         layout: ObsLayout,
     ) -> Result<DqnAgent, ReplayError> {
         let train_device = cpu(true);
-        train_device.seed(cfg.seed);
-        let net = |dueling| {
-            QNetwork::new(
-                layout,
-                cfg.text_net,
-                cfg.hidden,
-                actions,
-                dueling,
-                &train_device,
-            )
-        };
-        let q = net(cfg.dueling);
+        // Both networks drawn now, under the seed lock: burn would draw them at their first
+        // use, interleaved with any other run training in the process (`--jobs`).
+        let (q, classifier) = crate::nn::seeded(cfg.seed, |d| {
+            let net = |dueling| {
+                crate::nn::materialised(QNetwork::new(
+                    layout,
+                    cfg.text_net,
+                    cfg.hidden,
+                    actions,
+                    dueling,
+                    d,
+                ))
+            };
+            let q = net(cfg.dueling);
+            let classifier = cfg
+                .frontier
+                .as_ref()
+                .filter(|f| f.variant == FrontierVariant::Classifier)
+                .map(|_| net(false));
+            (q, classifier)
+        });
         let target = q.valid();
-        let classifier = cfg
-            .frontier
-            .as_ref()
-            .filter(|f| f.variant == FrontierVariant::Classifier)
-            .map(|_| (net(false), classifier_optimizer(cfg)));
+        let classifier = classifier.map(|c| (c, classifier_optimizer(cfg)));
         let frame_len = layout.frame_len();
         let replay = ReplayConfig {
             capacity: cfg.buffer_size,
