@@ -163,3 +163,38 @@ fn the_same_seed_gives_the_same_run() {
         TrainOutcome { sps: 0.0, ..b }
     );
 }
+
+#[test]
+fn dqn_learns_to_fetch_the_only_object_of_a_small_room() {
+    // One object on a 4 x 4 floor: every pickup of it succeeds, so the task is to reach it
+    // and pick it. A random policy succeeds in about 15 % of the episodes; the training
+    // success rate of this run rises from 0.33 to about 0.8 over its 12,000 steps.
+    let small_room = || {
+        FetchAttr::new(FetchAttrConfig {
+            size: 6,
+            objects: 1,
+            max_steps: 20,
+            ..FetchAttrConfig::default()
+        })
+        .unwrap()
+    };
+    let mut cfg = HigherConfig::from_toml(
+        "method = \"dqn\"\ntotal_frames = 12000\nbatch_size = 32\nlr = 1e-3\n\
+         eps_decay_frames = 8000\nlog_every = 1000\neval_episodes = 100\ncheckpoint_every = 0\n\
+         target_update_frames = 250\neval_epsilon = 0.05\n",
+    )
+    .unwrap();
+    cfg.seed = 1;
+    let (mut env, mut a, mut b) = (small_room(), small_room(), small_room());
+    let o = train(&cfg, &mut env, &mut a, &mut b, RunOptions::default()).unwrap();
+    let mut random = cfg.clone();
+    random.total_frames = 1;
+    random.eval_epsilon = 1.0;
+    let r = train(&random, &mut env, &mut a, &mut b, RunOptions::default()).unwrap();
+    assert!(
+        o.eval_train > r.eval_train + 0.3,
+        "greedy {} against random {}",
+        o.eval_train,
+        r.eval_train
+    );
+}
