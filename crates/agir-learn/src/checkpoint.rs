@@ -40,6 +40,24 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Strin
     serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", path.display()))
 }
 
+/// Writes `value` as gzip-compressed JSON to `path` atomically (replay buffers, datasets).
+pub fn write_json_gz<S: serde::Serialize + ?Sized>(path: &Path, value: &S) -> Result<(), String> {
+    use std::io::Write;
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    serde_json::to_writer(&mut gz, value).map_err(|e| e.to_string())?;
+    gz.flush().map_err(|e| e.to_string())?;
+    let bytes = gz.finish().map_err(|e| e.to_string())?;
+    crate::atomic::write_atomic_at(path, &bytes)
+}
+
+/// Reads what [`write_json_gz`] wrote, saying which file is missing or corrupt.
+pub fn read_json_gz<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
+    let file =
+        std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
+        .map_err(|e| format!("corrupt {}: {e}", path.display()))
+}
+
 /// Writes a checkpoint directory atomically: `fill` writes the files into a fresh sibling
 /// directory, `loop_state` goes beside them as `loop.json`, then the new directory is swapped into
 /// place, so that a crash leaves either the old checkpoint or the new one, never a mix.

@@ -156,33 +156,15 @@ impl Dowham {
     }
 }
 
-/// Refuses to resume a directory that holds another run (other environment, method, seed or
-/// settings); the budget and the logging cadence may differ.
+/// Refuses to resume a directory that holds another run (the budget and the logging cadence
+/// may differ).
 fn check_same_run(dir: &Path, cfg: &ImpalaConfig) -> Result<(), LabError> {
-    let path = dir.join("config.toml");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        return Ok(());
-    };
-    let old = ImpalaConfig::from_toml(&text).map_err(|e| {
-        LabError::RunDir(format!(
-            "{} is not a valid IMPALA config: {e}",
-            path.display()
-        ))
-    })?;
-    let norm = |c: &ImpalaConfig| ImpalaConfig {
+    super::check_same_run(dir, cfg, ImpalaConfig::from_toml, |c| ImpalaConfig {
         total_frames: 0,
         log_every: 1,
         checkpoint_every: 0,
         ..c.clone()
-    };
-    if norm(&old) != norm(cfg) {
-        return Err(LabError::RunDir(format!(
-            "{} holds a different run (its config.toml differs in more than total_frames, \
-             log_every or checkpoint_every): choose another --out or remove it",
-            dir.display()
-        )));
-    }
-    Ok(())
+    })
 }
 
 /// One run's curves and records, read back from its directory.

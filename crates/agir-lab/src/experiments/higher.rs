@@ -96,29 +96,15 @@ pub fn from_preset(text: &str) -> Result<HigherConfig, LabError> {
     HigherConfig::from_toml(&text).map_err(LabError::Config)
 }
 
-/// Refuses to resume a directory that holds another run (its config differs in more than the
-/// budget and the logging cadence).
+/// Refuses to resume a directory that holds another run (the budget and the logging cadence
+/// may differ).
 fn check_same_run(dir: &Path, cfg: &HigherConfig) -> Result<(), LabError> {
-    let path = dir.join("config.toml");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        return Ok(());
-    };
-    let old = HigherConfig::from_toml(&text)
-        .map_err(|e| LabError::RunDir(format!("{} is not a HIGhER config: {e}", path.display())))?;
-    let norm = |c: &HigherConfig| HigherConfig {
+    super::check_same_run(dir, cfg, HigherConfig::from_toml, |c| HigherConfig {
         total_frames: 0,
         log_every: 1,
         checkpoint_every: 0,
         ..c.clone()
-    };
-    if norm(&old) != norm(cfg) {
-        return Err(LabError::RunDir(format!(
-            "{} holds a different run (its config.toml differs in more than total_frames, \
-             log_every or checkpoint_every): choose another --out or remove it",
-            dir.display()
-        )));
-    }
-    Ok(())
+    })
 }
 
 impl Experiment for Higher {

@@ -115,6 +115,31 @@ pub fn run<X: Experiment>(exp: &X, jobs: usize) -> Result<Vec<String>, LabError>
     exp.report(done.into_iter().map(|(_, s, o)| (s, o)).collect())
 }
 
+/// Refuses to resume `dir` when its `config.toml` holds another run: `parse` reads it, and the
+/// saved and the asked config must agree once `budget_free` has reset what may change between
+/// resumes (the budget and the logging cadence). No saved config: a new run.
+pub fn check_same_run<C: PartialEq>(
+    dir: &std::path::Path,
+    cfg: &C,
+    parse: impl Fn(&str) -> Result<C, String>,
+    budget_free: impl Fn(&C) -> C,
+) -> Result<(), LabError> {
+    let path = dir.join("config.toml");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let old = parse(&text)
+        .map_err(|e| LabError::RunDir(format!("{} is not a valid config: {e}", path.display())))?;
+    if budget_free(&old) != budget_free(cfg) {
+        return Err(LabError::RunDir(format!(
+            "{} holds a different run (its config.toml differs in more than total_frames, \
+             log_every or checkpoint_every): choose another --out or remove it",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
 /// The most seeds an experiment runs per method (the thesis uses 5 to 9).
 pub const MAX_SEEDS: u64 = 1000;
 

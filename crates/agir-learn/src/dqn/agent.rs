@@ -229,7 +229,6 @@ impl DqnAgent {
     /// Saves everything training needs to continue exactly: networks (safetensors), optimiser
     /// states, the replay buffer and the random stream. Writes into `dir` (created).
     pub fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), String> {
-        use std::io::Write;
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         // The exported model (safetensors), and the training modules as burnpack records, which
@@ -251,11 +250,7 @@ impl DqnAgent {
             o.save(dir.join("classifier_optim.bin"))
                 .map_err(|e| format!("cannot save the classifier optimiser: {e:?}"))?;
         }
-        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        serde_json::to_writer(&mut gz, &self.buffer).map_err(|e| e.to_string())?;
-        gz.flush().map_err(|e| e.to_string())?;
-        let bytes = gz.finish().map_err(|e| e.to_string())?;
-        crate::atomic::write_atomic_at(dir.join("replay.json.gz"), &bytes)?;
+        crate::checkpoint::write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
         let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
         crate::atomic::write_atomic_at(dir.join("agent.json"), state.to_string().as_bytes())
     }
@@ -282,11 +277,7 @@ impl DqnAgent {
                 .load(dir.join("classifier_optim.bin"))
                 .map_err(|e| format!("cannot load the classifier optimiser: {e:?}"))?;
         }
-        let file = std::fs::File::open(dir.join("replay.json.gz"))
-            .map_err(|e| format!("cannot read the replay buffer: {e}"))?;
-        self.buffer =
-            serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
-                .map_err(|e| format!("corrupt replay buffer: {e}"))?;
+        self.buffer = crate::checkpoint::read_json_gz(&dir.join("replay.json.gz"))?;
         let path = dir.join("agent.json");
         let text = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;

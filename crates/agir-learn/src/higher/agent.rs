@@ -325,7 +325,6 @@ impl GoalDqn {
     /// Saves everything training needs to continue exactly into `dir` (created): networks,
     /// optimiser state, replay and the random stream.
     pub fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), String> {
-        use std::io::Write;
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         crate::checkpoint::save_module(&self.q.valid(), &dir.join("q.safetensors"))?;
@@ -337,11 +336,7 @@ impl GoalDqn {
         self.optim
             .save(dir.join("q_optim.bin"))
             .map_err(|e| format!("cannot save the optimiser in {}: {e:?}", dir.display()))?;
-        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        serde_json::to_writer(&mut gz, &self.buffer).map_err(|e| e.to_string())?;
-        gz.flush().map_err(|e| e.to_string())?;
-        let bytes = gz.finish().map_err(|e| e.to_string())?;
-        crate::atomic::write_atomic_at(dir.join("replay.json.gz"), &bytes)?;
+        crate::checkpoint::write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
         let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
         crate::atomic::write_atomic_at(dir.join("agent.json"), state.to_string().as_bytes())
     }
@@ -358,12 +353,7 @@ impl GoalDqn {
         self.optim = old
             .load(dir.join("q_optim.bin"))
             .map_err(|e| format!("cannot load the optimiser in {}: {e:?}", dir.display()))?;
-        let path = dir.join("replay.json.gz");
-        let file = std::fs::File::open(&path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        self.buffer =
-            serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
-                .map_err(|e| format!("corrupt replay buffer {}: {e}", path.display()))?;
+        self.buffer = crate::checkpoint::read_json_gz(&dir.join("replay.json.gz"))?;
         let path = dir.join("agent.json");
         let text = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;

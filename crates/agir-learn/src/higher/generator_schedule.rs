@@ -207,7 +207,6 @@ impl LearntGenerator {
 
     /// Saves the weights, the optimiser and the pairs into `dir`.
     pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
-        use std::io::Write;
         self.net
             .clone()
             .save_file(dir.join("generator.bpk"))
@@ -215,11 +214,7 @@ impl LearntGenerator {
         self.optim
             .save(dir.join("generator_optim.bin"))
             .map_err(|e| format!("cannot save the generator's optimiser: {e:?}"))?;
-        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        serde_json::to_writer(&mut gz, &self.state).map_err(|e| e.to_string())?;
-        gz.flush().map_err(|e| e.to_string())?;
-        let bytes = gz.finish().map_err(|e| e.to_string())?;
-        crate::atomic::write_atomic_at(dir.join("generator.json.gz"), &bytes)
+        crate::checkpoint::write_json_gz(&dir.join("generator.json.gz"), &self.state)
     }
 
     /// Loads what [`LearntGenerator::save`] wrote.
@@ -233,12 +228,7 @@ impl LearntGenerator {
         self.optim = old
             .load(dir.join("generator_optim.bin"))
             .map_err(|e| format!("cannot load the generator's optimiser: {e:?}"))?;
-        let path = dir.join("generator.json.gz");
-        let file = std::fs::File::open(&path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        self.state =
-            serde_json::from_reader(std::io::BufReader::new(flate2::read::GzDecoder::new(file)))
-                .map_err(|e| format!("corrupt {}: {e}", path.display()))?;
+        self.state = crate::checkpoint::read_json_gz(&dir.join("generator.json.gz"))?;
         Ok(())
     }
 }
