@@ -22,10 +22,12 @@
 //!   for counts, task solved, agent cell) and the goal protocol of goal-setting environments
 //!   ([`GoalTeacher`]).
 //! - [`seed`]: deterministic derivation of per-environment, per-episode seeds.
+//! - [`atomic`]: atomic file writing (a reader sees the old file or the new one, never half).
 //!
 //! This crate depends on nothing that learns.
 #![deny(missing_docs)]
 
+pub mod atomic;
 pub mod env;
 pub mod feedback;
 pub mod inspect;

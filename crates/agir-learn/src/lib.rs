@@ -28,7 +28,8 @@
 //! - [`progress`]: progress bar of a long run (frames, SPS, latest return), plain lines in logs.
 #![deny(missing_docs)]
 
-pub mod atomic;
+/// Atomic file writing, from agir-core (its home since the data crates need it too).
+pub use agir_core::atomic;
 pub mod checkpoint;
 pub mod config;
 pub mod dqn;

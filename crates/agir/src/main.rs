@@ -119,6 +119,11 @@ enum Command {
         #[command(subcommand)]
         what: BenchWhat,
     },
+    /// ISR's speech data: the front end (`mfcc`) and the synthetic corpus (`corpus`).
+    Speech {
+        #[command(subcommand)]
+        what: commands::speech::SpeechWhat,
+    },
 }
 
 /// The options every experiment takes.
@@ -514,6 +519,7 @@ fn main() -> ExitCode {
                     json,
                 },
         } => commands::bench::dqn(frames, threads, json),
+        Command::Speech { what } => commands::speech::run(what),
     };
     match result {
         Ok(code) => code,

@@ -847,3 +847,57 @@ fn repro_higher_smoke_writes_summary_and_figures_then_reads_finished_runs_back()
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+fn speech_fixture(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../agir-speech/tests/fixtures")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn speech_mfcc_json_prints_one_row_of_20_per_frame() {
+    let reference = {
+        let file = std::fs::File::open(speech_fixture("mfcc-reference.json.gz")).unwrap();
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(file)
+            .read_to_string(&mut text)
+            .unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()
+    };
+    for (file, cmn, key) in [
+        ("voice16k.sph", false, "mfcc"),
+        ("voice16k.wav", true, "cmn300"),
+    ] {
+        let path = speech_fixture(file);
+        let mut args = vec!["speech", "mfcc", path.as_str(), "--json"];
+        if cmn {
+            args.push("--cmn");
+        }
+        let o = agir(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        let frames = v["frames"].as_array().unwrap();
+        let want = reference["values"]["voice16k"][key].as_array().unwrap();
+        assert_eq!(frames.len(), want.len());
+        for (row, want_row) in frames.iter().zip(want) {
+            let row = row.as_array().unwrap();
+            assert_eq!(row.len(), 20);
+            for (a, b) in row.iter().zip(want_row.as_array().unwrap()) {
+                let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+                assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{a} vs {b}");
+            }
+        }
+    }
+}
+
+#[test]
+fn speech_mfcc_names_a_bad_file() {
+    let bad = tmp("not-audio.wav");
+    std::fs::write(&bad, b"hello").unwrap();
+    let o = agir(&["speech", "mfcc", bad.to_str().unwrap(), "--json"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("not-audio.wav") && err.contains("RIFF"), "{err}");
+}

@@ -10,6 +10,7 @@ pub mod play;
 pub mod play_text;
 pub mod render;
 pub mod repro;
+pub mod speech;
 pub mod train;
 
 use agir_grid::GridEnv;
