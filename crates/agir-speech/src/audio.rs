@@ -21,7 +21,8 @@ pub struct Audio {
 }
 
 /// The container a waveform file uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum AudioFormat {
     /// NIST SPHERE, TIMIT's own format.
     Sphere,
@@ -135,9 +136,11 @@ fn parse_sphere(bytes: &[u8], path: &Path) -> Result<Audio> {
     let big_endian = match fields.get("sample_byte_format").map(String::as_str) {
         None | Some("01") => false,
         Some("10") => true,
-        Some(other) => return Err(bad(format!(
+        Some(other) => {
+            return Err(bad(format!(
             "SPHERE sample_byte_format {other:?}: expected 01 (little-endian) or 10 (big-endian)"
-        ))),
+        )))
+        }
     };
     let data = &bytes[header_size..];
     let available = data.len() / 2;

@@ -173,8 +173,11 @@ impl Corpus {
         let mut words: BTreeMap<String, PathBuf> = BTreeMap::new();
         for (name, path) in read_dir_sorted(&dir)? {
             let upper = name.to_ascii_uppercase();
-            let stem_ext = upper.strip_suffix(".WAV").unwrap_or(&upper);
-            if let Some(stem) = stem_ext.strip_suffix(".WAV") {
+            // `SA1.WAV`, or `SA1.WAV.wav` as some redistributions name their RIFF copies.
+            let wav = upper
+                .strip_suffix(".WAV")
+                .map(|s| s.strip_suffix(".WAV").unwrap_or(s));
+            if let Some(stem) = wav {
                 audio.insert(stem.to_string(), path);
             } else if let Some(stem) = upper.strip_suffix(".WRD") {
                 words.insert(stem.to_string(), path);

@@ -10,7 +10,8 @@
 //! - [`cmn`]: Kaldi's sliding-window cepstral mean normalisation;
 //! - [`corpus`]: TIMIT-layout corpora, the 20 words of the game and their frames;
 //! - [`front_end`]: the three in one call, as the thesis applies them;
-//! - [`features`]: the frame-by-coefficient matrix they produce.
+//! - [`features`]: the frame-by-coefficient matrix they produce;
+//! - [`synth`]: the synthetic TIMIT-layout corpus, spoken by espeak-ng (opened at run time).
 #![deny(missing_docs)]
 
 pub mod audio;
@@ -21,6 +22,7 @@ pub mod features;
 pub mod front_end;
 pub mod mfcc;
 pub mod resample;
+pub mod synth;
 
 pub use audio::{read_audio, Audio, AudioFormat};
 pub use cmn::{sliding_cmn, CmnConfig};

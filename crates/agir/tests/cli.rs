@@ -899,5 +899,8 @@ fn speech_mfcc_names_a_bad_file() {
     let o = agir(&["speech", "mfcc", bad.to_str().unwrap(), "--json"]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("not-audio.wav") && err.contains("RIFF"), "{err}");
+    assert!(
+        err.contains("not-audio.wav") && err.contains("RIFF"),
+        "{err}"
+    );
 }

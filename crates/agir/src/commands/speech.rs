@@ -23,12 +23,44 @@ pub enum SpeechWhat {
         #[arg(long)]
         json: bool,
     },
+    /// Write a synthetic TIMIT-layout corpus spoken by espeak-ng (loaded at run time; install
+    /// it with `apt-get install espeak-ng`): TRAIN|TEST/DRk/SPEAKER/{SA1,SA2,SX*,SI*}.
+    /// {WAV,TXT,WRD,PHN}, TIMIT's 630 speakers (462 / 168) by default, byte-reproducible for
+    /// a seed.
+    Corpus {
+        /// The new corpus' directory (absent or empty).
+        #[arg(long)]
+        out: PathBuf,
+        /// Speakers in all (TIMIT's regional and train / test proportions); default 630.
+        #[arg(long)]
+        speakers: Option<usize>,
+        /// Seed of every draw (voices, sentences, jitter, noise).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Per-utterance jitter of each voice (formants, pitch, rate); 0 for none.
+        #[arg(long, default_value_t = 1.0)]
+        jitter: f64,
+        /// Additive white noise at an SNR drawn per utterance, LOW:HIGH dB, or `clean`.
+        #[arg(long, default_value = "5:20")]
+        snr: String,
+        /// Write RIFF WAV instead of TIMIT's NIST SPHERE.
+        #[arg(long)]
+        riff: bool,
+    },
 }
 
 /// Runs an `agir speech` subcommand.
 pub fn run(what: SpeechWhat) -> Result<ExitCode> {
     match what {
         SpeechWhat::Mfcc { wav, cmn, json } => mfcc(&wav, cmn, json),
+        SpeechWhat::Corpus {
+            out,
+            speakers,
+            seed,
+            jitter,
+            snr,
+            riff,
+        } => corpus(&out, speakers, seed, jitter, &snr, riff),
     }
 }
 
@@ -69,5 +101,74 @@ fn mfcc(wav: &Path, cmn: bool, json: bool) -> Result<ExitCode> {
             println!("   ... (--json prints every frame)");
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Parses `--snr`: `LOW:HIGH` dB, one value, or `clean`.
+fn parse_snr(text: &str) -> Result<Option<(f64, f64)>> {
+    if text.eq_ignore_ascii_case("clean") {
+        return Ok(None);
+    }
+    let parse = |t: &str| -> Result<f64> {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| {
+                format!("--snr {text:?}: give LOW:HIGH in dB (e.g. 5:20), one value, or `clean`")
+            })
+    };
+    let (lo, hi) = match text.split_once(':') {
+        Some((a, b)) => (parse(a)?, parse(b)?),
+        None => {
+            let v = parse(text)?;
+            (v, v)
+        }
+    };
+    anyhow::ensure!(lo <= hi, "--snr {text:?}: LOW must not exceed HIGH");
+    Ok(Some((lo, hi)))
+}
+
+fn corpus(
+    out: &Path,
+    speakers: Option<usize>,
+    seed: u64,
+    jitter: f64,
+    snr: &str,
+    riff: bool,
+) -> Result<ExitCode> {
+    use agir_speech::synth::{generate_corpus, CorpusSpec};
+    let spec = CorpusSpec {
+        speakers,
+        seed,
+        jitter,
+        snr_db: parse_snr(snr)?,
+        format: if riff {
+            agir_speech::AudioFormat::Riff
+        } else {
+            agir_speech::AudioFormat::Sphere
+        },
+    };
+    let start = std::time::Instant::now();
+    let mut last = std::time::Instant::now();
+    let summary = generate_corpus(out, &spec, |done, total| {
+        if last.elapsed().as_secs_f64() > 5.0 || done == total {
+            last = std::time::Instant::now();
+            eprintln!(
+                "[speech corpus] speakers {done}/{total} | elapsed {:.0}s",
+                start.elapsed().as_secs_f64()
+            );
+        }
+    })?;
+    println!(
+        "{}: {} speakers ({} train, {} test), {} utterances, {:.1} minutes of audio in {:.1} s",
+        out.display(),
+        summary.train_speakers + summary.test_speakers,
+        summary.train_speakers,
+        summary.test_speakers,
+        summary.utterances,
+        summary.seconds / 60.0,
+        start.elapsed().as_secs_f64()
+    );
     Ok(ExitCode::SUCCESS)
 }
