@@ -198,3 +198,48 @@ fn dqn_learns_to_fetch_the_only_object_of_a_small_room() {
         r.eval_train
     );
 }
+
+/// A diagnostic, not part of the suite (`cargo test --workspace
+/// her_grounds_the_instruction_in_a_two_object_room -- --ignored --nocapture`): two objects on
+/// a 4 x 4 floor, so an agent blind to the instruction picks the right one half of the time
+/// and one that reads it does better. Prints each method's greedy success rate.
+#[test]
+#[ignore]
+fn her_grounds_the_instruction_in_a_two_object_room() {
+    let two = || {
+        FetchAttr::new(FetchAttrConfig {
+            size: 6,
+            objects: 2,
+            max_steps: 20,
+            ..FetchAttrConfig::default()
+        })
+        .unwrap()
+    };
+    let frames: u64 = std::env::var("AGIR_DIAG_FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(40000);
+    for method in ["her", "dqn"] {
+        let mut cfg = HigherConfig::from_toml(&format!(
+            "method = \"{method}\"\ntotal_frames = {frames}\nbatch_size = 32\nlr = 1e-3\n\
+             eps_decay_frames = {}\nlog_every = 2000\neval_episodes = 200\ncheckpoint_every = 0\n\
+             target_update_frames = 250\neval_epsilon = 0.05\n",
+            frames / 2
+        ))
+        .unwrap();
+        cfg.seed = 1;
+        let (mut env, mut a, mut b) = (two(), two(), two());
+        let o = train(&cfg, &mut env, &mut a, &mut b, RunOptions::default()).unwrap();
+        let curve: Vec<String> = o
+            .curve
+            .iter()
+            .map(|p| format!("{:.2}", p.success_rate.unwrap_or(f64::NAN)))
+            .collect();
+        println!(
+            "{method}: greedy {:.3} (train objects) {:.3} (held out); training curve {}",
+            o.eval_train,
+            o.eval_test,
+            curve.join(" ")
+        );
+    }
+}

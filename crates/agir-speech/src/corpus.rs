@@ -24,7 +24,10 @@ pub const VOCABULARY: [&str; 20] = [
 pub const DROPPED_WORD: &str = "an";
 
 /// TIMIT's two halves; the game draws guests from one of them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum Split {
     /// `TRAIN/` (462 speakers in TIMIT).
     Train,

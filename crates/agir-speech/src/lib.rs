@@ -11,22 +11,31 @@
 //! - [`corpus`]: TIMIT-layout corpora, the 20 words of the game and their frames;
 //! - [`front_end`]: the three in one call, as the thesis applies them;
 //! - [`features`]: the frame-by-coefficient matrix they produce;
+//! - [`lda`]: Fisher's linear discriminant analysis, deterministic;
+//! - [`encoder`]: speaker encoders, a corpus to word embeddings and voice prints (cached);
+//! - [`scoring`]: cosine scoring of random-word games, the corpus' calibration check;
 //! - [`synth`]: the synthetic TIMIT-layout corpus, spoken by espeak-ng (opened at run time).
 #![deny(missing_docs)]
 
 pub mod audio;
 pub mod cmn;
 pub mod corpus;
+pub mod encoder;
 pub mod error;
 pub mod features;
 pub mod front_end;
+pub mod lda;
 pub mod mfcc;
 pub mod resample;
+pub mod scoring;
 pub mod synth;
 
 pub use audio::{read_audio, Audio, AudioFormat};
 pub use cmn::{sliding_cmn, CmnConfig};
 pub use corpus::{Corpus, Speaker, Split, VOCABULARY};
+pub use encoder::{
+    embed_corpus, embed_corpus_cached, EmbeddedCorpus, EncoderConfig, SpeakerEmbedding,
+};
 pub use error::{Result, SpeechError};
 pub use features::Features;
 pub use front_end::FrontEnd;

@@ -134,11 +134,7 @@ fn is_pause(name: &str) -> bool {
 }
 
 /// Word and phone boundaries (at the synthesiser's rate) from espeak's events.
-fn boundaries(
-    text: &str,
-    events: &[Event],
-    total: usize,
-) -> (Vec<Span>, Vec<Span>) {
+fn boundaries(text: &str, events: &[Event], total: usize) -> (Vec<Span>, Vec<Span>) {
     let tokens = sentences::tokens(text);
     // Text positions are 1-based character offsets; tokens are byte ranges of ASCII text.
     let label_at = |pos: usize| -> Option<String> {

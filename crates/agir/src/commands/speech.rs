@@ -47,6 +47,26 @@ pub enum SpeechWhat {
         #[arg(long)]
         riff: bool,
     },
+    /// How discriminable a corpus is through an encoder, before any learning: random-word
+    /// games among the TEST speakers scored by cosine similarity (the mean of the words'
+    /// embeddings against each voice print), one JSON line per (guests, words).
+    Score {
+        /// A TIMIT-layout corpus (real TIMIT or `agir speech corpus`).
+        #[arg(long)]
+        corpus: PathBuf,
+        /// The speaker encoder.
+        #[arg(long, default_value = "mfcc-lda")]
+        encoder: String,
+        /// Where embeddings are cached (one file per corpus and encoder settings).
+        #[arg(long, default_value = "runs/isr/embeddings")]
+        cache: PathBuf,
+        /// Games per cell.
+        #[arg(long, default_value_t = 4000)]
+        games: usize,
+        /// Seed of the games.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
 }
 
 /// Runs an `agir speech` subcommand.
@@ -61,6 +81,13 @@ pub fn run(what: SpeechWhat) -> Result<ExitCode> {
             snr,
             riff,
         } => corpus(&out, speakers, seed, jitter, &snr, riff),
+        SpeechWhat::Score {
+            corpus,
+            encoder,
+            cache,
+            games,
+            seed,
+        } => score(&corpus, &encoder, &cache, games, seed),
     }
 }
 
@@ -170,5 +197,48 @@ fn corpus(
         summary.seconds / 60.0,
         start.elapsed().as_secs_f64()
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The encoder of `--encoder NAME`.
+pub fn encoder_of(name: &str) -> Result<agir_speech::EncoderConfig> {
+    match name {
+        "mfcc-lda" => Ok(agir_speech::EncoderConfig::default()),
+        other => anyhow::bail!("unknown encoder {other:?}: the encoders are mfcc-lda"),
+    }
+}
+
+fn score(corpus: &Path, encoder: &str, cache: &Path, games: usize, seed: u64) -> Result<ExitCode> {
+    use agir_speech::scoring::cosine_accuracy;
+    anyhow::ensure!(games > 0, "--games must be at least 1");
+    let encoder = encoder_of(encoder)?;
+    let c = agir_speech::Corpus::open(corpus)?;
+    let start = std::time::Instant::now();
+    let (embedded, cached) = agir_speech::embed_corpus_cached(&c, &encoder, cache)?;
+    eprintln!(
+        "[speech score] {} speakers through {} ({}) in {:.1} s",
+        embedded.speakers.len(),
+        encoder.name(),
+        if cached { "cached" } else { "computed" },
+        start.elapsed().as_secs_f64()
+    );
+    let tests = c.split(agir_speech::Split::Test).count();
+    for (guests, words) in [(5, 1), (5, 3), (5, 20), (50, 3)] {
+        if guests > tests {
+            eprintln!(
+                "[speech score] {guests} guests skipped: the corpus has {tests} test speakers"
+            );
+            continue;
+        }
+        let a = cosine_accuracy(
+            &embedded,
+            agir_speech::Split::Test,
+            guests,
+            words,
+            games,
+            seed,
+        )?;
+        println!("{}", serde_json::to_string(&a)?);
+    }
     Ok(ExitCode::SUCCESS)
 }
