@@ -36,6 +36,7 @@ pub mod dqn;
 pub mod higher;
 pub mod impala;
 pub mod intrinsic;
+pub mod isr;
 pub mod losses;
 pub mod metrics;
 pub mod nn;
