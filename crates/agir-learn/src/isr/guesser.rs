@@ -172,10 +172,10 @@ pub struct TrainedGuesser {
     pub best_step: usize,
 }
 
-/// The share of `games` in which the guesser's best-scored guest is the speaker.
-pub fn accuracy(guesser: &Guesser, speakers: &Speakers, games: &[Game]) -> f64 {
+/// For each of `games`, whether the guesser's best-scored guest is the speaker.
+pub fn correct(guesser: &Guesser, speakers: &Speakers, games: &[Game]) -> Vec<bool> {
     let device = crate::nn::cpu(false);
-    let mut hits = 0usize;
+    let mut out = Vec::with_capacity(games.len());
     for chunk in games.chunks(2048) {
         let (g, w, _) = batch_tensors(speakers, chunk, &device);
         let logits = to_vec(guesser.forward(g, w));
@@ -186,10 +186,16 @@ pub fn accuracy(guesser: &Guesser, speakers: &Speakers, games: &[Game]) -> f64 {
                 .enumerate()
                 .max_by(|a, b| a.1.total_cmp(b.1))
                 .map(|(i, _)| i);
-            hits += usize::from(best == Some(game.target));
+            out.push(best == Some(game.target));
         }
     }
-    hits as f64 / games.len().max(1) as f64
+    out
+}
+
+/// The share of `games` in which the guesser's best-scored guest is the speaker.
+pub fn accuracy(guesser: &Guesser, speakers: &Speakers, games: &[Game]) -> f64 {
+    let right = correct(guesser, speakers, games);
+    right.iter().filter(|&&r| r).count() as f64 / games.len().max(1) as f64
 }
 
 /// Trains a guesser on random-word games among `train`, early-stopped on games among

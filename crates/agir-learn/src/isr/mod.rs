@@ -1,9 +1,10 @@
-//! Interactive speaker recognition (thesis ch. 5): the game and its guesser. The enquirer
-//! (PPO) and the baselines come next (docs/isr.md).
+//! Interactive speaker recognition (thesis ch. 5): the game, its guesser and the enquirer's
+//! baselines. The enquirer (PPO) comes next (docs/isr.md).
 //!
 //! The inputs are plain embeddings ([`game::Speakers`]): agir-learn knows nothing of audio;
 //! agir-speech makes the embeddings and agir-lab hands them over.
 
+pub mod baselines;
 pub mod game;
 pub mod guesser;
 
