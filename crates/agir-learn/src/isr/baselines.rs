@@ -152,6 +152,9 @@ mod tests {
             assert_eq!(w.len(), 2);
             assert!(w.iter().all(|x| [1, 2, 3].contains(x)));
         }
-        assert_eq!(WordPolicy::Fixed(vec![1, 3]).choose(&mut rng, 2, 5), vec![1, 3]);
+        assert_eq!(
+            WordPolicy::Fixed(vec![1, 3]).choose(&mut rng, 2, 5),
+            vec![1, 3]
+        );
     }
 }
