@@ -223,6 +223,27 @@ enum Experiment {
         #[arg(long, default_value = "runs/higher-generator")]
         out: PathBuf,
     },
+    /// Interactive speaker recognition (thesis Fig. 5.4-5.5): the guesser, the PPO enquirer
+    /// and the baselines (random, heuristic, fixed best) on a TIMIT-layout corpus, or on the
+    /// synthetic corpus generated with espeak-ng into OUT/corpus.
+    Isr {
+        /// A TIMIT-layout corpus (default: generate the synthetic one into OUT/corpus).
+        #[arg(long)]
+        corpus: Option<PathBuf>,
+        /// The speaker encoder: mfcc-lda (the GE2E d-vector is not built yet).
+        #[arg(long, default_value = "mfcc-lda")]
+        encoder: String,
+        /// smoke (80 speakers, LDA to 32, short trainings: minutes) or paper (630 speakers,
+        /// LDA to 128, the thesis' budgets).
+        #[arg(long, default_value = "smoke")]
+        scale: String,
+        /// Seeds 0..N.
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// Output directory.
+        #[arg(long, default_value = "runs/isr")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -254,6 +275,23 @@ fn experiment_of(e: Experiment, command: String) -> commands::repro::Request {
         commands::repro::Request::DqnF(exp, c.jobs)
     };
     match e {
+        Experiment::Isr {
+            corpus,
+            encoder,
+            scale,
+            seeds,
+            out,
+        } => commands::repro::Request::Isr {
+            exp: agir_lab::experiments::isr::Isr {
+                corpus,
+                scale: agir_lab::experiments::isr::IsrScale::Smoke,
+                seeds,
+                out,
+                command: command.clone(),
+            },
+            scale,
+            encoder,
+        },
         Experiment::HigherGenerator {
             pairs,
             seeds,

@@ -904,3 +904,20 @@ fn speech_mfcc_names_a_bad_file() {
         "{err}"
     );
 }
+
+#[test]
+fn repro_isr_refuses_bad_options_clearly() {
+    for (args, needle) in [
+        (vec!["repro", "isr", "--encoder", "xvector"], "mfcc-lda"),
+        (vec!["repro", "isr", "--scale", "huge"], "smoke and paper"),
+        (
+            vec!["repro", "isr", "--corpus", "/nonexistent/timit"],
+            "no such directory",
+        ),
+    ] {
+        let o = agir(&args);
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

@@ -10,6 +10,7 @@ pub mod dowham;
 pub mod dqn_f;
 pub mod higher;
 pub mod higher_generator;
+pub mod isr;
 pub mod status;
 
 use std::path::PathBuf;

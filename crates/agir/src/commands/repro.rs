@@ -13,6 +13,15 @@ pub enum Request {
     Higher(agir_lab::experiments::higher::Higher, usize),
     /// HIGhER's generator offline.
     HigherGenerator(agir_lab::experiments::higher_generator::HigherGenerator),
+    /// ISR; `scale` and `encoder` are checked here.
+    Isr {
+        /// The experiment (its scale filled in from `scale`).
+        exp: agir_lab::experiments::isr::Isr,
+        /// `--scale`.
+        scale: String,
+        /// `--encoder`.
+        encoder: String,
+    },
     /// DoWhaM against its baselines; `methods` is the `--methods` list, checked here.
     Dowham {
         /// The experiment (its methods filled in from `methods`).
@@ -31,6 +40,23 @@ pub fn run(req: Request) -> Result<ExitCode> {
     let lines = match req {
         Request::DqnF(exp, jobs) => experiments::run(&exp, jobs)?,
         Request::HigherGenerator(exp) => exp.run()?,
+        Request::Isr {
+            mut exp,
+            scale,
+            encoder,
+        } => {
+            use agir_lab::experiments::isr::IsrScale;
+            exp.scale = match scale.as_str() {
+                "smoke" => IsrScale::Smoke,
+                "paper" => IsrScale::Paper,
+                other => anyhow::bail!("--scale {other:?}: the scales of isr are smoke and paper"),
+            };
+            anyhow::ensure!(
+                encoder == "mfcc-lda",
+                "--encoder {encoder:?}: the encoders built are mfcc-lda (the GE2E d-vector is not built yet)"
+            );
+            exp.run()?
+        }
         Request::Higher(exp, jobs) => experiments::run(&exp, jobs)?,
         Request::Dowham {
             mut exp,

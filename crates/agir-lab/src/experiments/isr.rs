@@ -1,0 +1,446 @@
+//! `agir repro isr`: interactive speaker recognition end to end (thesis 5.7-5.8). The corpus
+//! (a TIMIT-layout directory, or the synthetic corpus generated into `OUT/corpus`), its
+//! embeddings (cached in `OUT/embeddings`), then per seed: the guesser trained on random-word
+//! games among the training speakers (20 % held out for early stopping), the enquirer trained
+//! with PPO against it, and every method evaluated on games among the test speakers:
+//! `random`, `heuristic` (3 of the 10 best words), `fixed_best` (the 3 best words) and `rl`
+//! (the enquirer, greedy, no repeats), with the Jaccard diversity of the words each asks.
+//! Figures: `fig-5.4.png` (the guesser against the number of words and of guests; the
+//! enquirer against the heuristic for T = 1..4) and `fig-5.5.png` (the enquirer's training
+//! curve with the baselines).
+
+use std::path::PathBuf;
+
+use agir_learn::isr::baselines::{
+    best_words, jaccard_diversity, policy_accuracy, word_scores, WordPolicy,
+};
+use agir_learn::isr::enquirer::play_greedy;
+use agir_learn::isr::guesser::accuracy;
+use agir_learn::isr::{
+    train_enquirer, train_guesser, EnquirerConfig, EnquirerTraining, GameSampler, GuesserConfig,
+    GuesserTraining, Speakers,
+};
+use agir_speech::{EmbeddedCorpus, EncoderConfig, Split};
+use rand::SeedableRng;
+
+use crate::error::LabError;
+use crate::plot::{self, Colour, Panel, Series};
+use crate::summary::{mean_std, Summary};
+
+/// The budgets of a scale.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IsrScale {
+    /// Minutes: a small synthetic corpus (80 speakers), LDA to 32, short trainings.
+    Smoke,
+    /// The thesis' budgets: 630 speakers, LDA to 128, 80,000 enquirer games, 20,000 test games.
+    Paper,
+}
+
+impl IsrScale {
+    /// The scale's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            IsrScale::Smoke => "smoke",
+            IsrScale::Paper => "paper",
+        }
+    }
+
+    fn speakers(self) -> Option<usize> {
+        match self {
+            IsrScale::Smoke => Some(80),
+            IsrScale::Paper => None,
+        }
+    }
+
+    fn encoder(self) -> EncoderConfig {
+        match self {
+            IsrScale::Smoke => EncoderConfig::MfccLda {
+                dim: 32,
+                shrinkage: 0.1,
+            },
+            IsrScale::Paper => EncoderConfig::default(),
+        }
+    }
+
+    fn guesser(self, seed: u64) -> GuesserTraining {
+        match self {
+            IsrScale::Smoke => GuesserTraining {
+                batch: 256,
+                max_steps: 400,
+                eval_games: 1000,
+                seed,
+                ..GuesserTraining::default()
+            },
+            IsrScale::Paper => GuesserTraining {
+                seed,
+                ..GuesserTraining::default()
+            },
+        }
+    }
+
+    fn enquirer(self, words: usize, seed: u64) -> EnquirerTraining {
+        let base = EnquirerTraining {
+            games: GameSampler { guests: 5, words },
+            games_per_update: 1023 / words,
+            seed,
+            ..EnquirerTraining::default()
+        };
+        match self {
+            IsrScale::Smoke => EnquirerTraining {
+                total_games: 6000,
+                ..base
+            },
+            IsrScale::Paper => base,
+        }
+    }
+
+    fn test_games(self) -> usize {
+        match self {
+            IsrScale::Smoke => 2000,
+            IsrScale::Paper => 20_000,
+        }
+    }
+}
+
+/// The experiment, as asked on the command line.
+#[derive(Clone, Debug)]
+pub struct Isr {
+    /// A TIMIT-layout corpus; `None`: the synthetic corpus, generated into `OUT/corpus`.
+    pub corpus: Option<PathBuf>,
+    /// The scale.
+    pub scale: IsrScale,
+    /// Seeds `0..seeds`.
+    pub seeds: u64,
+    /// The output directory.
+    pub out: PathBuf,
+    /// The command line, for the summary.
+    pub command: String,
+}
+
+/// The game's view of the speakers `ids` of an embedded corpus.
+pub fn speakers_of(e: &EmbeddedCorpus, ids: &[usize]) -> Speakers {
+    let mut s = Speakers {
+        dim: e.dim,
+        vocabulary: agir_speech::VOCABULARY.len(),
+        voice_prints: Vec::new(),
+        words: Vec::new(),
+    };
+    for &i in ids {
+        s.voice_prints.extend_from_slice(&e.speakers[i].voice_print);
+        for w in &e.speakers[i].words {
+            s.words.extend_from_slice(w);
+        }
+    }
+    s
+}
+
+/// What one seed measured.
+#[derive(Clone, Debug, Default)]
+pub struct SeedResult {
+    /// Test accuracy of `random`, `heuristic`, `fixed_best`, `rl` at T = 3, 5 guests.
+    pub accuracy: [f64; 4],
+    /// Jaccard diversity of the same four.
+    pub jaccard: [f64; 4],
+    /// Guesser with random words, 5 guests, T = 1..=20.
+    pub by_words: Vec<f64>,
+    /// Guesser with random words, T = 3, guests 2..=max.
+    pub by_guests: Vec<(usize, f64)>,
+    /// (T, enquirer, heuristic) for T = 1..=4.
+    pub by_turns: Vec<(usize, f64, f64)>,
+    /// The T = 3 enquirer's training curve: (games, mean reward).
+    pub curve: Vec<(usize, f64)>,
+}
+
+/// The method keys of the summary, in order.
+pub const METHODS: [&str; 4] = ["random", "heuristic", "fixed_best", "rl"];
+
+/// Trains and evaluates one seed on `embedded`; `scale` sets the budgets.
+pub fn run_seed(
+    embedded: &EmbeddedCorpus,
+    scale: IsrScale,
+    seed: u64,
+) -> Result<SeedResult, LabError> {
+    let run = |e: String| LabError::Run(e);
+    let ids = |split| -> Vec<usize> {
+        (0..embedded.speakers.len())
+            .filter(|&i| embedded.speakers[i].split == split)
+            .collect()
+    };
+    let mut train = ids(Split::Train);
+    let test = ids(Split::Test);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x0069_7372);
+    rand::seq::SliceRandom::shuffle(train.as_mut_slice(), &mut rng);
+    let held = (train.len() / 5).max(5);
+    if train.len() < held + 5 || test.len() < 5 {
+        return Err(LabError::Config(format!(
+            "ISR needs at least 10 training and 5 test speakers, the corpus has {} and {}",
+            train.len(),
+            test.len()
+        )));
+    }
+    let validation = train.split_off(train.len() - held);
+    let (train_s, val_s, test_s) = (
+        speakers_of(embedded, &train),
+        speakers_of(embedded, &validation),
+        speakers_of(embedded, &test),
+    );
+    let guesser = train_guesser(
+        &GuesserConfig::thesis(embedded.dim),
+        &train_s,
+        &val_s,
+        &scale.guesser(seed),
+    )
+    .map_err(run)?
+    .guesser;
+    let games = scale.test_games();
+    let three = GameSampler {
+        guests: 5,
+        words: 3,
+    };
+    // The heuristic's word values, on validation speakers (as the community code does).
+    let scores = word_scores(&guesser, &val_s, three, games * 5, &mut rng);
+    let heuristic = WordPolicy::AmongBest(best_words(&scores, 10));
+    let fixed = WordPolicy::Fixed(best_words(&scores, 3));
+    let enquirer_cfg = EnquirerConfig::thesis(embedded.dim);
+    let mut out = SeedResult::default();
+    for turns in 1..=4 {
+        let t = scale.enquirer(turns, seed);
+        let trained = train_enquirer(&enquirer_cfg, &guesser, &train_s, &t).map_err(run)?;
+        let sampler = GameSampler {
+            guests: 5,
+            words: turns,
+        };
+        let rl_games = play_greedy(&trained.policy, &test_s, sampler, games, &mut rng);
+        let rl = accuracy(&guesser, &test_s, &rl_games);
+        let heur = WordPolicy::AmongBest(best_words(&scores, 10.max(turns)));
+        let h = policy_accuracy(&guesser, &test_s, sampler, &heur, games, &mut rng);
+        out.by_turns.push((turns, rl, h));
+        if turns == 3 {
+            out.curve = trained.curve.clone();
+            out.accuracy[3] = rl;
+            // One game per test speaker for the diversity (thesis 5.8).
+            let per_speaker = play_greedy(&trained.policy, &test_s, sampler, test.len(), &mut rng);
+            out.jaccard[3] = jaccard_diversity(
+                &per_speaker
+                    .iter()
+                    .map(|g| g.words.clone())
+                    .collect::<Vec<_>>(),
+            );
+        }
+    }
+    for (m, policy) in [(0, WordPolicy::Random), (1, heuristic), (2, fixed)] {
+        out.accuracy[m] = policy_accuracy(&guesser, &test_s, three, &policy, games, &mut rng);
+        let asked: Vec<Vec<usize>> = (0..test.len())
+            .map(|_| policy.choose(&mut rng, 3, test_s.vocabulary))
+            .collect();
+        out.jaccard[m] = jaccard_diversity(&asked);
+    }
+    for words in 1..=test_s.vocabulary {
+        let sampler = GameSampler { guests: 5, words };
+        out.by_words.push(policy_accuracy(
+            &guesser,
+            &test_s,
+            sampler,
+            &WordPolicy::Random,
+            games,
+            &mut rng,
+        ));
+    }
+    for guests in [2, 5, 10, 20, 30, 40, 50] {
+        if guests > test.len() {
+            break;
+        }
+        let sampler = GameSampler { guests, words: 3 };
+        out.by_guests.push((
+            guests,
+            policy_accuracy(
+                &guesser,
+                &test_s,
+                sampler,
+                &WordPolicy::Random,
+                games,
+                &mut rng,
+            ),
+        ));
+    }
+    Ok(out)
+}
+
+impl Isr {
+    /// Checks the options.
+    pub fn validate(&self) -> Result<(), LabError> {
+        super::seeds(self.seeds)?;
+        if let Some(c) = &self.corpus {
+            if !c.is_dir() {
+                return Err(LabError::Config(format!(
+                    "--corpus {}: no such directory (a TIMIT-layout corpus, or leave --corpus \
+                     out to generate the synthetic one)",
+                    c.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The corpus directory, generated first when none was given and none is there yet.
+    fn corpus_dir(&self) -> Result<PathBuf, LabError> {
+        if let Some(c) = &self.corpus {
+            return Ok(c.clone());
+        }
+        let dir = self.out.join("corpus");
+        if !dir.join(agir_speech::synth::MANIFEST).exists() {
+            let _ = std::fs::remove_dir_all(&dir);
+            let spec = agir_speech::synth::CorpusSpec {
+                speakers: self.scale.speakers(),
+                ..agir_speech::synth::CorpusSpec::default()
+            };
+            eprintln!(
+                "[isr] generating the synthetic corpus into {}",
+                dir.display()
+            );
+            agir_speech::synth::generate_corpus(&dir, &spec, |_, _| {}).map_err(|e| {
+                LabError::Run(format!(
+                    "{e} (give --corpus DIR to use an existing TIMIT-layout corpus instead)"
+                ))
+            })?;
+        }
+        Ok(dir)
+    }
+
+    /// Runs the experiment; returns the lines to print.
+    pub fn run(&self) -> Result<Vec<String>, LabError> {
+        self.validate()?;
+        std::fs::create_dir_all(&self.out).map_err(|e| LabError::io(&self.out, e))?;
+        let _lock = crate::run_dir::DirLock::acquire(&self.out)?;
+        let corpus_dir = self.corpus_dir()?;
+        let corpus =
+            agir_speech::Corpus::open(&corpus_dir).map_err(|e| LabError::Run(e.to_string()))?;
+        let (embedded, cached) = agir_speech::embed_corpus_cached(
+            &corpus,
+            &self.scale.encoder(),
+            &self.out.join("embeddings"),
+        )
+        .map_err(|e| LabError::Run(e.to_string()))?;
+        eprintln!(
+            "[isr] {} speakers embedded ({})",
+            embedded.speakers.len(),
+            if cached { "cached" } else { "computed" }
+        );
+        let seeds = super::seeds(self.seeds)?;
+        let mut results = Vec::new();
+        for &seed in &seeds {
+            let r = run_seed(&embedded, self.scale, seed)?;
+            eprintln!(
+                "[isr] seed {seed}: random {:.3}, heuristic {:.3}, fixed best {:.3}, rl {:.3}",
+                r.accuracy[0], r.accuracy[1], r.accuracy[2], r.accuracy[3]
+            );
+            results.push(r);
+        }
+        self.report(&seeds, &results)
+    }
+
+    fn report(&self, seeds: &[u64], results: &[SeedResult]) -> Result<Vec<String>, LabError> {
+        let mut summary = Summary::new(
+            "isr",
+            self.scale.name(),
+            seeds.to_vec(),
+            0,
+            self.command.clone(),
+        );
+        for (m, method) in METHODS.iter().enumerate() {
+            let acc: Vec<f64> = results.iter().map(|r| r.accuracy[m]).collect();
+            let jac: Vec<f64> = results.iter().map(|r| r.jaccard[m]).collect();
+            summary.insert_per_seed(method, "accuracy", &acc)?;
+            summary.insert_per_seed(method, "jaccard", &jac)?;
+        }
+        let path = summary.write(self.out.join("summary.json"))?;
+        let mean_of = |f: &dyn Fn(&SeedResult) -> Vec<f64>| -> (Vec<f64>, Vec<f64>) {
+            let per: Vec<Vec<f64>> = results.iter().map(f).collect();
+            (0..per[0].len())
+                .map(|i| mean_std(&per.iter().map(|p| p[i]).collect::<Vec<_>>()))
+                .unzip()
+        };
+        let words_x: Vec<f64> = (1..=results[0].by_words.len()).map(|w| w as f64).collect();
+        let (m, s) = mean_of(&|r| r.by_words.clone());
+        let by_words = Panel::curves(
+            "guesser, random words, 5 guests",
+            "words",
+            "accuracy",
+            vec![Series::new("guesser", words_x, m, s, Colour::palette(0))],
+        )
+        .with_y_range(0.0, 1.0);
+        let guests_x: Vec<f64> = results[0].by_guests.iter().map(|g| g.0 as f64).collect();
+        let (m, s) = mean_of(&|r| r.by_guests.iter().map(|g| g.1).collect());
+        let by_guests = Panel::curves(
+            "guesser, 3 random words",
+            "guests",
+            "accuracy",
+            vec![Series::new("guesser", guests_x, m, s, Colour::palette(0))],
+        )
+        .with_y_range(0.0, 1.0);
+        let turns_x: Vec<f64> = results[0].by_turns.iter().map(|t| t.0 as f64).collect();
+        let (rl_m, rl_s) = mean_of(&|r| r.by_turns.iter().map(|t| t.1).collect());
+        let (h_m, h_s) = mean_of(&|r| r.by_turns.iter().map(|t| t.2).collect());
+        let by_turns = Panel::curves(
+            "enquirer against the heuristic, 5 guests",
+            "words asked (T)",
+            "accuracy",
+            vec![
+                Series::new(
+                    "enquirer (rl)",
+                    turns_x.clone(),
+                    rl_m,
+                    rl_s,
+                    Colour::palette(0),
+                ),
+                Series::new("heuristic", turns_x, h_m, h_s, Colour::palette(1)),
+            ],
+        )
+        .with_y_range(0.0, 1.0);
+        let fig54 = self.out.join("fig-5.4.png");
+        plot::panels(&fig54, &[by_words, by_guests, by_turns])?;
+        let curve_x: Vec<f64> = results[0].curve.iter().map(|c| c.0 as f64).collect();
+        let (c_m, c_s) = mean_of(&|r| r.curve.iter().map(|c| c.1).collect());
+        let mut series = vec![Series::new(
+            "enquirer (training games)",
+            curve_x.clone(),
+            c_m,
+            c_s,
+            Colour::palette(0),
+        )];
+        for (m, label) in [(0, "random"), (1, "heuristic"), (2, "fixed best")] {
+            let (v, _) = mean_std(&results.iter().map(|r| r.accuracy[m]).collect::<Vec<_>>());
+            series.push(Series::line(
+                format!("{label} (test)"),
+                vec![curve_x[0], curve_x[curve_x.len() - 1]],
+                vec![v, v],
+                Colour::palette(m + 1),
+            ));
+        }
+        let fig55 = self.out.join("fig-5.5.png");
+        plot::panels(
+            &fig55,
+            &[Panel::curves(
+                "enquirer training (T = 3, 5 guests)",
+                "games",
+                "reward",
+                series,
+            )
+            .with_y_range(0.0, 1.0)],
+        )?;
+        let mut lines = vec![format!(
+            "wrote {}, {} and {}",
+            path.display(),
+            fig54.display(),
+            fig55.display()
+        )];
+        for (m, method) in METHODS.iter().enumerate() {
+            let (a, sd) = mean_std(&results.iter().map(|r| r.accuracy[m]).collect::<Vec<_>>());
+            let (j, _) = mean_std(&results.iter().map(|r| r.jaccard[m]).collect::<Vec<_>>());
+            lines.push(format!(
+                "{method:>10}: accuracy {a:.3} ± {sd:.3}, jaccard {j:.2}"
+            ));
+        }
+        Ok(lines)
+    }
+}
