@@ -219,11 +219,17 @@ fn her_grounds_the_instruction_in_a_two_object_room() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(40000);
-    for method in ["her", "dqn"] {
+    // AGIR_DIAG_GAMMA: the discount (the thesis' 0.99 by default).
+    let gamma: f64 = std::env::var("AGIR_DIAG_GAMMA")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.99);
+    let methods = std::env::var("AGIR_DIAG_METHODS").unwrap_or_else(|_| "her,dqn".into());
+    for method in methods.split(',') {
         let mut cfg = HigherConfig::from_toml(&format!(
             "method = \"{method}\"\ntotal_frames = {frames}\nbatch_size = 32\nlr = 1e-3\n\
              eps_decay_frames = {}\nlog_every = 2000\neval_episodes = 200\ncheckpoint_every = 0\n\
-             target_update_frames = 250\neval_epsilon = 0.05\n",
+             target_update_frames = 250\neval_epsilon = 0.05\ngamma = {gamma}\n",
             frames / 2
         ))
         .unwrap();
