@@ -154,13 +154,15 @@ pub struct SeedResult {
 /// The method keys of the summary, in order.
 pub const METHODS: [&str; 4] = ["random", "heuristic", "fixed_best", "rl"];
 
-/// Trains and evaluates one seed on `embedded`; `scale` sets the budgets.
-pub fn run_seed(
+/// Indices into `EmbeddedCorpus::speakers`: training, validation and test speakers.
+pub type SpeakerSplit = (Vec<usize>, Vec<usize>, Vec<usize>);
+
+/// ISR's speakers: the TRAIN speakers shuffled by `rng` with 20 % held out for validation, and
+/// the TEST speakers.
+pub fn split_speakers(
     embedded: &EmbeddedCorpus,
-    scale: IsrScale,
-    seed: u64,
-) -> Result<SeedResult, LabError> {
-    let run = |e: String| LabError::Run(e);
+    rng: &mut impl rand::Rng,
+) -> Result<SpeakerSplit, LabError> {
     let ids = |split| -> Vec<usize> {
         (0..embedded.speakers.len())
             .filter(|&i| embedded.speakers[i].split == split)
@@ -168,8 +170,7 @@ pub fn run_seed(
     };
     let mut train = ids(Split::Train);
     let test = ids(Split::Test);
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x0069_7372);
-    rand::seq::SliceRandom::shuffle(train.as_mut_slice(), &mut rng);
+    rand::seq::SliceRandom::shuffle(train.as_mut_slice(), rng);
     let held = (train.len() / 5).max(5);
     if train.len() < held + 5 || test.len() < 5 {
         return Err(LabError::Config(format!(
@@ -179,6 +180,79 @@ pub fn run_seed(
         )));
     }
     let validation = train.split_off(train.len() - held);
+    Ok((train, validation, test))
+}
+
+/// The guesser's accuracy with random words at the calibration cells, (guests, words).
+pub const CALIBRATION_CELLS: [(usize, usize); 4] = [(5, 1), (5, 3), (5, 20), (50, 3)];
+
+/// A trained guesser's calibration of a corpus.
+#[derive(Clone, Debug)]
+pub struct GuesserCalibration {
+    /// Training and validation speakers.
+    pub speakers: (usize, usize),
+    /// Best validation accuracy and its step.
+    pub best: (f64, usize),
+    /// (guests, words, test accuracy) for the [`CALIBRATION_CELLS`] the test speakers allow.
+    pub cells: Vec<(usize, usize, f64)>,
+}
+
+/// Trains the guesser at the thesis' budgets on `embedded`'s training speakers and scores
+/// random-word games among its test speakers (`agir speech score --guesser`).
+pub fn guesser_calibration(
+    embedded: &EmbeddedCorpus,
+    games: usize,
+    seed: u64,
+) -> Result<GuesserCalibration, LabError> {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let (train, validation, test) = split_speakers(embedded, &mut rng)?;
+    let trained = train_guesser(
+        &GuesserConfig::thesis(embedded.dim),
+        &speakers_of(embedded, &train),
+        &speakers_of(embedded, &validation),
+        &IsrScale::Paper.guesser(seed),
+    )
+    .map_err(LabError::Run)?;
+    let test_s = speakers_of(embedded, &test);
+    let cells = CALIBRATION_CELLS
+        .iter()
+        .filter(|(guests, _)| *guests <= test.len())
+        .map(|&(guests, words)| {
+            let sampler = GameSampler { guests, words };
+            let a = policy_accuracy(
+                &trained.guesser,
+                &test_s,
+                sampler,
+                &WordPolicy::Random,
+                games,
+                &mut rng,
+            );
+            (guests, words, a)
+        })
+        .collect();
+    Ok(GuesserCalibration {
+        speakers: (train.len(), validation.len()),
+        best: (
+            trained.curve.iter().map(|c| c.1).fold(0.0, f64::max),
+            trained.best_step,
+        ),
+        cells,
+    })
+}
+
+/// Trains and evaluates one seed on `embedded`; `scale` sets the budgets. The guesser trains
+/// on the training speakers (early-stopped on the validation ones); the enquirer and the
+/// heuristic's word values use the validation speakers, which the guesser has not trained on
+/// (on its own training speakers the guesser is nearly perfect whatever is asked, so the
+/// enquirer's reward would carry little signal); everything is measured on the test speakers.
+pub fn run_seed(
+    embedded: &EmbeddedCorpus,
+    scale: IsrScale,
+    seed: u64,
+) -> Result<SeedResult, LabError> {
+    let run = |e: String| LabError::Run(e);
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x0069_7372);
+    let (train, validation, test) = split_speakers(embedded, &mut rng)?;
     let (train_s, val_s, test_s) = (
         speakers_of(embedded, &train),
         speakers_of(embedded, &validation),
@@ -205,7 +279,7 @@ pub fn run_seed(
     let mut out = SeedResult::default();
     for turns in 1..=4 {
         let t = scale.enquirer(turns, seed);
-        let trained = train_enquirer(&enquirer_cfg, &guesser, &train_s, &t).map_err(run)?;
+        let trained = train_enquirer(&enquirer_cfg, &guesser, &val_s, &t).map_err(run)?;
         let sampler = GameSampler {
             guests: 5,
             words: turns,

@@ -60,30 +60,73 @@ pub struct Guesser {
     dropout: Dropout,
 }
 
+/// Dropout with its own random stream: the mask is drawn from `rng` (inverted scaling, each
+/// unit kept with probability `1 - p`), so training is the same whatever else the process runs
+/// at the same time (burn's dropout draws from the backend's one global stream). No `rng`:
+/// evaluation, the identity.
+fn dropout(x: Tensor<2>, p: f64, rng: Option<&mut rand_pcg::Pcg64Mcg>) -> Tensor<2> {
+    use rand::Rng;
+    let Some(rng) = rng.filter(|_| p > 0.0) else {
+        return x;
+    };
+    let [r, c] = x.dims();
+    let keep = 1.0 - p;
+    let scale = (1.0 / keep) as f32;
+    let mask: Vec<f32> = (0..r * c)
+        .map(|_| {
+            if rng.random::<f64>() < keep {
+                scale
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let device = x.device();
+    x * Tensor::<2>::from_data(TensorData::new(mask, [r, c]), &device)
+}
+
 impl Guesser {
     /// The guests' logits `[B, G]` from their voice prints `[B, G, e]` and the words heard
-    /// `[B, T, e]`.
+    /// `[B, T, e]` (evaluation: no dropout).
     pub fn forward(&self, guests: Tensor<3>, words: Tensor<3>) -> Tensor<2> {
+        self.forward_with(guests, words, None)
+    }
+
+    /// [`Guesser::forward`] with dropout drawn from `rng` when one is given (training).
+    pub fn forward_with(
+        &self,
+        guests: Tensor<3>,
+        words: Tensor<3>,
+        mut rng: Option<&mut rand_pcg::Pcg64Mcg>,
+    ) -> Tensor<2> {
+        let p = self.dropout.prob;
         let [b, g, e] = guests.dims();
         let t = words.dims()[1];
         let mean = guests.clone().mean_dim(1); // [B, 1, e]
         let joint =
             Tensor::cat(vec![words.clone(), mean.expand([b, t, e])], 2).reshape([b * t, 2 * e]);
-        let scores = self
-            .attention_out
-            .forward(self.dropout.forward(relu(self.attention_in.forward(joint))))
-            .reshape([b, t]);
+        let hidden = dropout(
+            relu(self.attention_in.forward(joint)),
+            p,
+            rng.as_deref_mut(),
+        );
+        let scores = self.attention_out.forward(hidden).reshape([b, t]);
         let alpha = softmax(scores, 1).unsqueeze_dim::<3>(2); // [B, T, 1]
         let pooled = (words * alpha).sum_dim(1); // [B, 1, e]
         let joint = Tensor::cat(vec![guests, pooled.expand([b, g, e])], 2).reshape([b * g, 2 * e]);
-        self.score_out
-            .forward(self.dropout.forward(relu(self.score_in.forward(joint))))
-            .reshape([b, g])
+        let hidden = dropout(relu(self.score_in.forward(joint)), p, rng);
+        self.score_out.forward(hidden).reshape([b, g])
     }
 
-    /// Mean cross-entropy of the logits against the speakers' positions.
-    pub fn loss(&self, guests: Tensor<3>, words: Tensor<3>, targets: Tensor<1, Int>) -> Tensor<1> {
-        let logits = self.forward(guests, words);
+    /// Mean cross-entropy of the logits (dropout from `rng`) against the speakers' positions.
+    pub fn loss(
+        &self,
+        guests: Tensor<3>,
+        words: Tensor<3>,
+        targets: Tensor<1, Int>,
+        rng: &mut rand_pcg::Pcg64Mcg,
+    ) -> Tensor<1> {
+        let logits = self.forward_with(guests, words, Some(rng));
         let b = logits.dims()[0];
         log_softmax(logits, 1)
             .gather(1, targets.unsqueeze_dim::<2>(1))
@@ -232,6 +275,7 @@ pub fn train_guesser(
         })
         .collect();
     let mut optim = AdamConfig::new().init();
+    let mut dropout_rng = rand_pcg::Pcg64Mcg::seed_from_u64(t.seed ^ 0x0064_726f_706f_7574);
     let mut curve = Vec::new();
     let mut best: Option<(f64, usize, Guesser)> = None;
     let mut since_best = 0;
@@ -243,7 +287,7 @@ pub fn train_guesser(
             })
             .collect();
         let (g, w, y) = batch_tensors(train, &games, &device);
-        let loss = net.loss(g, w, y);
+        let loss = net.loss(g, w, y, &mut dropout_rng);
         let grads = GradientsParams::from_grads(loss.backward(), &net);
         net = optim.step(t.lr, net, grads);
         if step % t.eval_every.max(1) == 0 || step == t.max_steps {

@@ -213,23 +213,6 @@ pub fn encoder_of(name: &str) -> Result<agir_speech::EncoderConfig> {
     }
 }
 
-/// The game's view of an embedded corpus: the speakers `ids`.
-fn speakers_of(e: &agir_speech::EmbeddedCorpus, ids: &[usize]) -> agir_learn::isr::Speakers {
-    let mut s = agir_learn::isr::Speakers {
-        dim: e.dim,
-        vocabulary: agir_speech::VOCABULARY.len(),
-        voice_prints: Vec::new(),
-        words: Vec::new(),
-    };
-    for &i in ids {
-        s.voice_prints.extend_from_slice(&e.speakers[i].voice_print);
-        for w in &e.speakers[i].words {
-            s.words.extend_from_slice(w);
-        }
-    }
-    s
-}
-
 fn score(
     corpus: &Path,
     encoder: &str,
@@ -280,56 +263,17 @@ fn score(
 /// Trains the thesis' guesser on the TRAIN speakers (20 % held out for early stopping) and
 /// prints its accuracy on random-word games among the TEST speakers.
 fn guesser_scores(embedded: &agir_speech::EmbeddedCorpus, games: usize, seed: u64) -> Result<()> {
-    use agir_learn::isr::guesser::accuracy;
-    use agir_learn::isr::{train_guesser, GameSampler, GuesserConfig, GuesserTraining};
-    use rand::SeedableRng;
-    let of_split = |split| -> Vec<usize> {
-        (0..embedded.speakers.len())
-            .filter(|&i| embedded.speakers[i].split == split)
-            .collect()
-    };
-    let mut train = of_split(agir_speech::Split::Train);
-    let test = of_split(agir_speech::Split::Test);
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-    rand::seq::SliceRandom::shuffle(train.as_mut_slice(), &mut rng);
-    let held = (train.len() / 5).max(5);
-    anyhow::ensure!(
-        train.len() >= held + 5 && test.len() >= 5,
-        "the guesser needs at least 10 TRAIN and 5 TEST speakers, got {} and {}",
-        train.len(),
-        test.len()
-    );
-    let validation = train.split_off(train.len() - held);
-    let t = GuesserTraining {
-        seed,
-        ..GuesserTraining::default()
-    };
     let start = std::time::Instant::now();
-    let trained = train_guesser(
-        &GuesserConfig::thesis(embedded.dim),
-        &speakers_of(embedded, &train),
-        &speakers_of(embedded, &validation),
-        &t,
-    )
-    .map_err(anyhow::Error::msg)?;
+    let c = agir_lab::experiments::isr::guesser_calibration(embedded, games, seed)?;
     eprintln!(
         "[speech score] guesser: {} training, {} validation speakers; best validation {:.3} at step {}, {:.0} s",
-        train.len(),
-        validation.len(),
-        trained.curve.iter().map(|c| c.1).fold(0.0, f64::max),
-        trained.best_step,
+        c.speakers.0,
+        c.speakers.1,
+        c.best.0,
+        c.best.1,
         start.elapsed().as_secs_f64()
     );
-    let test_speakers = speakers_of(embedded, &test);
-    for (guests, words) in [(5, 1), (5, 3), (5, 20), (50, 3)] {
-        if guests > test.len() {
-            continue;
-        }
-        let sampler = GameSampler { guests, words };
-        let played: Vec<_> = (0..games)
-            .map(|_| sampler.random_words(&mut rng, test.len(), test_speakers.vocabulary))
-            .collect();
-        let a = accuracy(&trained.guesser, &test_speakers, &played);
+    for (guests, words, a) in c.cells {
         println!(
             "{}",
             serde_json::json!({"guests": guests, "words": words, "games": games,
