@@ -130,9 +130,24 @@ fn raw_speaker(front: &FrontEnd, speaker: &Speaker) -> Result<RawSpeaker> {
                 .expect("checked by Corpus::open");
             let audio = read_audio(&u.audio)?;
             let features = front.features(&audio)?;
-            per_sentence.insert(*sentence, (audio.sample_rate, features));
+            per_sentence.insert(
+                *sentence,
+                (audio.sample_rate, audio.samples.len(), features),
+            );
         }
-        let (rate, features) = &per_sentence[sentence];
+        let (rate, samples, features) = &per_sentence[sentence];
+        if span.end > *samples {
+            let u = speaker
+                .utterance(sentence)
+                .expect("checked by Corpus::open");
+            return Err(SpeechError::format(
+                &u.audio,
+                format!(
+                    "the word {:?} ends at sample {} of {sentence}.WRD but the audio has {samples}                      samples at {rate} Hz: the .WRD offsets must count samples of this file                      (TIMIT's are at 16 kHz; was the audio resampled or cut?)",
+                    span.word, span.end
+                ),
+            ));
+        }
         let cfg = front.mfcc().config();
         let range = word_frames(
             span,
