@@ -241,10 +241,11 @@ pub fn guesser_calibration(
 }
 
 /// Trains and evaluates one seed on `embedded`; `scale` sets the budgets. The guesser trains
-/// on the training speakers (early-stopped on the validation ones); the enquirer and the
-/// heuristic's word values use the validation speakers, which the guesser has not trained on
-/// (on its own training speakers the guesser is nearly perfect whatever is asked, so the
-/// enquirer's reward would carry little signal); everything is measured on the test speakers.
+/// on the training speakers (early-stopped on the validation ones); the heuristic's word values
+/// use the validation speakers, which the guesser has not trained on; the enquirer trains on
+/// both (on the guesser's own training speakers alone its reward is nearly always 1; on the
+/// validation speakers alone, 11 at smoke scale, it overfits them: docs/isr.md); everything is
+/// measured on the test speakers.
 pub fn run_seed(
     embedded: &EmbeddedCorpus,
     scale: IsrScale,
@@ -258,6 +259,8 @@ pub fn run_seed(
         speakers_of(embedded, &validation),
         speakers_of(embedded, &test),
     );
+    let all_train: Vec<usize> = train.iter().chain(&validation).copied().collect();
+    let enquirer_s = speakers_of(embedded, &all_train);
     let guesser = train_guesser(
         &GuesserConfig::thesis(embedded.dim),
         &train_s,
@@ -279,7 +282,7 @@ pub fn run_seed(
     let mut out = SeedResult::default();
     for turns in 1..=4 {
         let t = scale.enquirer(turns, seed);
-        let trained = train_enquirer(&enquirer_cfg, &guesser, &val_s, &t).map_err(run)?;
+        let trained = train_enquirer(&enquirer_cfg, &guesser, &enquirer_s, &t).map_err(run)?;
         let sampler = GameSampler {
             guests: 5,
             words: turns,
