@@ -267,8 +267,13 @@ pub fn run_seed(
         &val_s,
         &scale.guesser(seed),
     )
-    .map_err(run)?
-    .guesser;
+    .map_err(run)?;
+    eprintln!(
+        "[isr] seed {seed}: guesser trained, best validation accuracy {:.3} at step {}",
+        guesser.curve.iter().map(|c| c.1).fold(0.0, f64::max),
+        guesser.best_step
+    );
+    let guesser = guesser.guesser;
     let games = scale.test_games();
     let three = GameSampler {
         guests: 5,
@@ -283,6 +288,11 @@ pub fn run_seed(
     for turns in 1..=4 {
         let t = scale.enquirer(turns, seed);
         let trained = train_enquirer(&enquirer_cfg, &guesser, &enquirer_s, &t).map_err(run)?;
+        eprintln!(
+            "[isr] seed {seed}: enquirer for T = {turns} trained on {} games, last rollout reward {:.3}",
+            t.total_games,
+            trained.curve.last().map_or(0.0, |c| c.1)
+        );
         let sampler = GameSampler {
             guests: 5,
             words: turns,
