@@ -44,18 +44,29 @@ fn speaker(root: &Path, split: &str, id: &str, rate: u32, pitch: f64) -> PathBuf
     dir
 }
 
+/// Twelve speakers (9 TRAIN, 3 TEST) at `rate`, speaker `i` at `pitch(i)` Hz.
+fn corpus(name: &str, rate: u32, pitch: impl Fn(usize) -> f64) -> PathBuf {
+    let root = tmp(name);
+    for i in 0..12 {
+        let split = if i < 9 { "TRAIN" } else { "TEST" };
+        speaker(&root, split, &format!("MABC{i}"), rate, pitch(i));
+    }
+    root
+}
+
+/// The error embedding the corpus at `root` gives.
+fn embed_error(root: &Path) -> String {
+    let c = Corpus::open(root).unwrap();
+    let small = EncoderConfig::MfccLda {
+        dim: 4,
+        shrinkage: 0.1,
+    };
+    embed_corpus(&c, &small).unwrap_err().to_string()
+}
+
 #[test]
 fn a_hand_written_corpus_reads_and_embeds() {
-    let root = tmp("ok");
-    for i in 0..12 {
-        speaker(
-            &root,
-            if i < 9 { "TRAIN" } else { "TEST" },
-            &format!("MABC{i}"),
-            16000,
-            100.0 + 10.0 * i as f64,
-        );
-    }
+    let root = corpus("ok", 16000, |i| 100.0 + 10.0 * i as f64);
     // Lower-case names and a RIFF copy named `.WAV.wav` are read too.
     let d0 = root.join("TRAIN/DR1/MABC0");
     std::fs::rename(d0.join("SA1.WAV"), d0.join("sa1.wav")).unwrap();
@@ -94,51 +105,15 @@ fn defects_are_refused_naming_the_file() {
     let e = Corpus::open(&root).unwrap_err().to_string();
     assert!(e.contains("SA2.WRD"), "{e}");
     // Audio at 8 kHz under 16 kHz word boundaries: the last words end past the audio.
-    let root = tmp("rate");
-    for i in 0..12 {
-        speaker(
-            &root,
-            if i < 9 { "TRAIN" } else { "TEST" },
-            &format!("MABC{i}"),
-            8000,
-            130.0,
-        );
-    }
-    let c = Corpus::open(&root).unwrap();
-    let e = embed_corpus(
-        &c,
-        &EncoderConfig::MfccLda {
-            dim: 4,
-            shrinkage: 0.1,
-        },
-    )
-    .unwrap_err()
-    .to_string();
+    let root = corpus("rate", 8000, |_| 130.0);
+    let e = embed_error(&root);
     assert!(e.contains("SA1.WAV") && e.contains("8000 Hz"), "{e}");
     // A truncated waveform.
-    let root = tmp("trunc");
-    for i in 0..12 {
-        speaker(
-            &root,
-            if i < 9 { "TRAIN" } else { "TEST" },
-            &format!("MABC{i}"),
-            16000,
-            130.0,
-        );
-    }
+    let root = corpus("trunc", 16000, |_| 130.0);
     let sx = root.join("TRAIN/DR1/MABC3/SX1.WAV");
     let bytes = std::fs::read(&sx).unwrap();
     std::fs::write(&sx, &bytes[..2000]).unwrap();
-    let c = Corpus::open(&root).unwrap();
-    let e = embed_corpus(
-        &c,
-        &EncoderConfig::MfccLda {
-            dim: 4,
-            shrinkage: 0.1,
-        },
-    )
-    .unwrap_err()
-    .to_string();
+    let e = embed_error(&root);
     assert!(
         e.contains("MABC3/SX1.WAV") && e.contains("truncated"),
         "{e}"

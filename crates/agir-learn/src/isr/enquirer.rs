@@ -200,17 +200,21 @@ fn step_inputs(
 }
 
 /// Picks each game's next word: the most probable word not yet asked (`greedy`) or a sample.
+/// Returns the words' log-probabilities and, when a `critic` is given, its values of the
+/// states the words were chosen in (the inputs are built once for both).
 fn choose(
     policy: &EnquirerNet,
+    critic: Option<&EnquirerNet>,
     speakers: &Speakers,
     games: &mut [Game],
     t: usize,
     greedy: bool,
     rng: &mut impl Rng,
-) -> Vec<f32> {
+) -> (Vec<f32>, Option<Vec<f32>>) {
     let device = crate::nn::cpu(false);
     let refs: Vec<&Game> = games.iter().collect();
     let (heard, mean, asked) = step_inputs(speakers, &refs, t, &device);
+    let values = critic.map(|c| to_vec(sigmoid(c.forward(heard.clone(), mean.clone()))));
     let logits = to_vec(policy.forward(heard, mean).mask_fill(asked, ASKED));
     let v = speakers.vocabulary;
     let mut log_probs = Vec::with_capacity(games.len());
@@ -228,7 +232,7 @@ fn choose(
         g.words.push(w as usize);
         log_probs.push(lp);
     }
-    log_probs
+    (log_probs, values)
 }
 
 /// Plays `games` with the policy choosing every word greedily (no repeats); returns them.
@@ -243,7 +247,7 @@ pub fn play_greedy(
         .map(|_| sampler.guests_only(rng, speakers.len()))
         .collect();
     for t in 0..sampler.words {
-        choose(policy, speakers, &mut played, t, true, rng);
+        choose(policy, None, speakers, &mut played, t, true, rng);
     }
     played
 }
@@ -284,32 +288,33 @@ pub fn train_enquirer(
     let mut played = 0;
     while played < t.total_games {
         let n = t.games_per_update.min(t.total_games - played);
-        // Rollout: every game's words, sampled with their log-probabilities.
         let mut games: Vec<Game> = (0..n)
             .map(|_| t.games.guests_only(&mut rng, speakers.len()))
             .collect();
-        let acting = policy.valid();
+        // Rollout: every game's words, sampled with their log-probabilities, and the critic's
+        // values of the states they were chosen in.
+        let (acting, critic_now) = (policy.valid(), critic.valid());
         let mut old_log_probs = vec![0.0f32; n * words];
+        let mut values = vec![0.0f32; n * words];
         for step in 0..words {
-            let lp = choose(&acting, speakers, &mut games, step, false, &mut rng);
-            for (i, l) in lp.into_iter().enumerate() {
+            let (lp, v) = choose(
+                &acting,
+                Some(&critic_now),
+                speakers,
+                &mut games,
+                step,
+                false,
+                &mut rng,
+            );
+            for (i, (l, x)) in lp.into_iter().zip(v.unwrap_or_default()).enumerate() {
                 old_log_probs[i * words + step] = l;
+                values[i * words + step] = x;
             }
         }
         let right = correct(guesser, speakers, &games);
         let reward_mean = right.iter().filter(|&&r| r).count() as f64 / n as f64;
         curve.push((played + n, reward_mean));
-        // Values of every state, then GAE per game (reward only at the last word).
-        let critic_now = critic.valid();
-        let mut values = vec![0.0f32; n * words];
-        let refs: Vec<&Game> = games.iter().collect();
-        for step in 0..words {
-            let (heard, mean, _) = step_inputs(speakers, &refs, step, &crate::nn::cpu(false));
-            let v = to_vec(sigmoid(critic_now.forward(heard, mean)));
-            for (i, x) in v.into_iter().enumerate() {
-                values[i * words + step] = x;
-            }
-        }
+        // GAE per game (reward only at the last word).
         let mut advantages = vec![0.0f32; n * words];
         let mut returns = vec![0.0f32; n * words];
         for i in 0..n {
@@ -406,26 +411,7 @@ mod tests {
 
     /// Speakers whose first 3 words carry their identity and whose other 17 are noise.
     fn toy(n: usize, dim: usize, seed: u64) -> Speakers {
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-        let mut s = Speakers {
-            dim,
-            vocabulary: 20,
-            voice_prints: Vec::new(),
-            words: Vec::new(),
-        };
-        for _ in 0..n {
-            let centre: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
-            s.voice_prints.extend(centre.iter().copied());
-            for w in 0..20 {
-                let noise = if w < 3 { 0.2 } else { 3.0 };
-                s.words.extend(
-                    centre
-                        .iter()
-                        .map(|c| c + noise * rng.random_range(-1.0..1.0f32)),
-                );
-            }
-        }
-        s
+        crate::isr::game::toy_speakers(n, dim, seed, None, |w| if w < 3 { 0.2 } else { 3.0 })
     }
 
     #[test]

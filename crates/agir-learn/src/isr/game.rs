@@ -96,3 +96,44 @@ impl GameSampler {
         }
     }
 }
+
+/// Toy speakers for the tests of the agents: each a random centre in [-1, 1]^dim; its voice
+/// print the centre, or the centre plus `print_noise` x U(-0.3, 0.3) per dimension; its word
+/// `w` the centre plus `word_noise(w)` x U(-1, 1) per dimension.
+#[cfg(test)]
+pub(crate) fn toy_speakers(
+    n: usize,
+    dim: usize,
+    seed: u64,
+    print_noise: Option<f32>,
+    word_noise: impl Fn(usize) -> f32,
+) -> Speakers {
+    use rand::SeedableRng;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let mut s = Speakers {
+        dim,
+        vocabulary: 20,
+        voice_prints: Vec::new(),
+        words: Vec::new(),
+    };
+    for _ in 0..n {
+        let centre: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+        match print_noise {
+            Some(p) => s.voice_prints.extend(
+                centre
+                    .iter()
+                    .map(|c| c + p * rng.random_range(-0.3..0.3f32)),
+            ),
+            None => s.voice_prints.extend(centre.iter().copied()),
+        }
+        for w in 0..20 {
+            let noise = word_noise(w);
+            s.words.extend(
+                centre
+                    .iter()
+                    .map(|c| c + noise * rng.random_range(-1.0..1.0f32)),
+            );
+        }
+    }
+    s
+}

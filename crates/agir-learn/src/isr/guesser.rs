@@ -60,31 +60,6 @@ pub struct Guesser {
     dropout: Dropout,
 }
 
-/// Dropout with its own random stream: the mask is drawn from `rng` (inverted scaling, each
-/// unit kept with probability `1 - p`), so training is the same whatever else the process runs
-/// at the same time (burn's dropout draws from the backend's one global stream). No `rng`:
-/// evaluation, the identity.
-fn dropout(x: Tensor<2>, p: f64, rng: Option<&mut rand_pcg::Pcg64Mcg>) -> Tensor<2> {
-    use rand::Rng;
-    let Some(rng) = rng.filter(|_| p > 0.0) else {
-        return x;
-    };
-    let [r, c] = x.dims();
-    let keep = 1.0 - p;
-    let scale = (1.0 / keep) as f32;
-    let mask: Vec<f32> = (0..r * c)
-        .map(|_| {
-            if rng.random::<f64>() < keep {
-                scale
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let device = x.device();
-    x * Tensor::<2>::from_data(TensorData::new(mask, [r, c]), &device)
-}
-
 impl Guesser {
     /// The guests' logits `[B, G]` from their voice prints `[B, G, e]` and the words heard
     /// `[B, T, e]` (evaluation: no dropout).
@@ -105,7 +80,7 @@ impl Guesser {
         let mean = guests.clone().mean_dim(1); // [B, 1, e]
         let joint =
             Tensor::cat(vec![words.clone(), mean.expand([b, t, e])], 2).reshape([b * t, 2 * e]);
-        let hidden = dropout(
+        let hidden = crate::nn::seeded_dropout(
             relu(self.attention_in.forward(joint)),
             p,
             rng.as_deref_mut(),
@@ -114,7 +89,7 @@ impl Guesser {
         let alpha = softmax(scores, 1).unsqueeze_dim::<3>(2); // [B, T, 1]
         let pooled = (words * alpha).sum_dim(1); // [B, 1, e]
         let joint = Tensor::cat(vec![guests, pooled.expand([b, g, e])], 2).reshape([b * g, 2 * e]);
-        let hidden = dropout(relu(self.score_in.forward(joint)), p, rng);
+        let hidden = crate::nn::seeded_dropout(relu(self.score_in.forward(joint)), p, rng);
         self.score_out.forward(hidden).reshape([b, g])
     }
 
@@ -316,33 +291,10 @@ pub fn train_guesser(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::Rng;
 
     /// Speakers whose voice print and words are noisy copies of a speaker vector.
     fn toy(n: usize, dim: usize, noise: f32, seed: u64) -> Speakers {
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-        let mut s = Speakers {
-            dim,
-            vocabulary: 20,
-            voice_prints: Vec::new(),
-            words: Vec::new(),
-        };
-        for _ in 0..n {
-            let centre: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
-            s.voice_prints.extend(
-                centre
-                    .iter()
-                    .map(|c| c + noise * rng.random_range(-0.3..0.3f32)),
-            );
-            for _ in 0..20 {
-                s.words.extend(
-                    centre
-                        .iter()
-                        .map(|c| c + noise * rng.random_range(-1.0..1.0f32)),
-                );
-            }
-        }
-        s
+        crate::isr::game::toy_speakers(n, dim, seed, Some(noise), |_| noise)
     }
 
     #[test]

@@ -116,3 +116,28 @@ pub fn materialised<M: burn::module::Module>(module: M) -> M {
     module.visit(&mut Touch);
     module
 }
+
+/// Dropout with its own random stream: the mask is drawn from `rng` (inverted scaling, each
+/// unit kept with probability `1 - p`), so training is the same whatever else the process runs
+/// at the same time (burn's dropout draws from the backend's one global stream). No `rng`:
+/// evaluation, the identity.
+pub fn seeded_dropout(x: Tensor<2>, p: f64, rng: Option<&mut rand_pcg::Pcg64Mcg>) -> Tensor<2> {
+    use rand::Rng;
+    let Some(rng) = rng.filter(|_| p > 0.0) else {
+        return x;
+    };
+    let [r, c] = x.dims();
+    let keep = 1.0 - p;
+    let scale = (1.0 / keep) as f32;
+    let mask: Vec<f32> = (0..r * c)
+        .map(|_| {
+            if rng.random::<f64>() < keep {
+                scale
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let device = x.device();
+    x * Tensor::<2>::from_data(TensorData::new(mask, [r, c]), &device)
+}

@@ -235,7 +235,7 @@ fn score(
         start.elapsed().as_secs_f64()
     );
     let tests = c.split(agir_speech::Split::Test).count();
-    for (guests, words) in [(5, 1), (5, 3), (5, 20), (50, 3)] {
+    for (guests, words) in agir_lab::experiments::isr::CALIBRATION_CELLS {
         if guests > tests {
             eprintln!(
                 "[speech score] {guests} guests skipped: the corpus has {tests} test speakers"
