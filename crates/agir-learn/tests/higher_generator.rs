@@ -85,6 +85,7 @@ fn the_generator_learns_to_describe_objects_it_sees() {
     let plain = cpu(false);
     let before = accuracy(&g.valid(), &held, &plain);
     let mut optim = AdamConfig::new().init();
+    let mut dropout = <rand_pcg::Pcg64Mcg as rand::SeedableRng>::seed_from_u64(4);
     for step in 0..900usize {
         // 37 is prime to 240: a permutation of the training objects, batch after batch.
         let batch: Vec<Obj> = (0..32)
@@ -92,7 +93,7 @@ fn the_generator_learns_to_describe_objects_it_sees() {
             .collect();
         let toks: Vec<i64> = batch.iter().flat_map(sentence).collect();
         let toks = Tensor::<2, Int>::from_data(TensorData::new(toks, [32, 10]), &dev);
-        let loss = g.loss(views(&batch, &dev), toks);
+        let loss = g.loss(views(&batch, &dev), toks, Some(&mut dropout));
         let grads = GradientsParams::from_grads(loss.backward(), &g);
         g = optim.step(3e-3, g, grads);
     }

@@ -133,3 +133,150 @@ fn it_learns_which_action_each_instruction_asks_for() {
     assert_eq!(best(&q[0..4]), 0, "{q:?}");
     assert_eq!(best(&q[4..8]), 3, "{q:?}");
 }
+
+/// Views where a scripted agent faces an object of a FetchAttr room, each with the sentence
+/// of that object (label 1) and of another object of the same room (label 0).
+fn facing_pairs(count: usize, seed: u64) -> Vec<(Vec<u8>, Vec<i64>, usize, f32)> {
+    use agir_core::Env;
+    use agir_grid::envs::fetch_attr::{AttributeOrder, Mission};
+    use agir_grid::envs::{FetchAttr, FetchAttrConfig};
+    use rand::{Rng, SeedableRng};
+    // AGIR_DIAG_ROOM=small: the two-object 4 x 4 room of `higher_train`'s diagnostic.
+    let cfg = match std::env::var("AGIR_DIAG_ROOM").as_deref() {
+        Ok("small") => FetchAttrConfig {
+            size: 6,
+            objects: 2,
+            max_steps: 20,
+            ..FetchAttrConfig::default()
+        },
+        _ => FetchAttrConfig::default(),
+    };
+    let mut env = FetchAttr::new(cfg).unwrap();
+    let image = env.observation_space().part("image").cloned().unwrap();
+    let mut obs = vec![0u8; env.observation_space().len()];
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut out = Vec::new();
+    let mut episode = 0;
+    while out.len() < count {
+        env.reset(seed * 1_000_000 + episode, &mut obs);
+        episode += 1;
+        let objects: Vec<_> = env.objects().collect();
+        let (cell, object) = objects[rng.random_range(0..objects.len())];
+        let Some(plan) = env.plan_to_face(cell) else {
+            continue;
+        };
+        if plan
+            .iter()
+            .any(|a| env.step(a, &mut obs).map(|s| s.done()).unwrap_or(true))
+        {
+            continue;
+        }
+        let others: Vec<_> = objects.iter().filter(|(_, o)| *o != object).collect();
+        if others.is_empty() {
+            continue;
+        }
+        let other = others[rng.random_range(0..others.len())].1;
+        let mut view = Vec::with_capacity(4 * image.len());
+        for _ in 0..4 {
+            view.extend_from_slice(image.of(&obs));
+        }
+        for (o, label) in [(object, 1.0), (other, 0.0)] {
+            let order = [[0, 1, 2], [2, 0, 1], [1, 2, 0]][rng.random_range(0..3)];
+            let m = Mission::describe(o, rng.random_range(0..5), AttributeOrder::Shuffled, order);
+            let len = m.tokens.iter().filter(|&&t| t != 0).count();
+            out.push((
+                view.clone(),
+                m.tokens.iter().map(|&t| i64::from(t)).collect(),
+                len,
+                label,
+            ));
+        }
+    }
+    out
+}
+
+/// A diagnostic of the instruction path (`cargo test --workspace --test higher_network
+/// grounding -- --ignored --nocapture`): regression of Q(pickup) on whether the instruction
+/// names the object faced. Prints the held-out accuracy as training goes.
+#[test]
+#[ignore]
+fn grounding_diagnostic_q_of_pickup_says_whether_the_faced_object_is_named() {
+    let steps: usize = std::env::var("AGIR_DIAG_STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3000);
+    let dev = cpu(true);
+    let train = facing_pairs(4000, 1);
+    let test = facing_pairs(500, 2);
+    let mut net: GoalNet = seeded(11, |d| GoalNetConfig::default().init(d));
+    // AGIR_DIAG_NET: a trained network's `q.safetensors` to measure instead of a fresh one.
+    if let Ok(path) = std::env::var("AGIR_DIAG_NET") {
+        agir_learn::checkpoint::load_module(&mut net, std::path::Path::new(&path)).unwrap();
+    }
+    // AGIR_DIAG_OPTIM: `adam` (default) or `rmsprop` (HIGhER's: alpha 0.99, eps 1e-8, each
+    // gradient element clamped to [-1, 1]); AGIR_DIAG_LR: the learning rate (1e-3).
+    let lr: f64 = std::env::var("AGIR_DIAG_LR")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1e-3);
+    let mut optim: burn::optim::ModuleOptimizer =
+        if std::env::var("AGIR_DIAG_OPTIM").as_deref() == Ok("rmsprop") {
+            burn::optim::RmsPropConfig::new()
+                .with_alpha(0.99)
+                .with_momentum(0.0)
+                .with_epsilon(1e-8)
+                .with_grad_clipping(Some(
+                    burn::optim::grad_clipping::GradientClippingConfig::Value(1.0),
+                ))
+                .init()
+        } else {
+            AdamConfig::new().init()
+        };
+    let batch = |rows: &[&(Vec<u8>, Vec<i64>, usize, f32)], dev: &Device| {
+        let views: Vec<f32> = rows
+            .iter()
+            .flat_map(|r| {
+                // [V, V, 16] -> [16, V, V]
+                let v = &r.0;
+                (0..16).flat_map(move |c| {
+                    (0..49).map(move |i| f32::from(v[(c / 4) * 196 + i * 4 + c % 4]))
+                })
+            })
+            .collect();
+        let toks: Vec<i64> = rows.iter().flat_map(|r| r.1.clone()).collect();
+        let lens: Vec<usize> = rows.iter().map(|r| r.2).collect();
+        let labels: Vec<f32> = rows.iter().map(|r| r.3).collect();
+        let n = rows.len();
+        (
+            Tensor::<4>::from_data(TensorData::new(views, [n, 16, 7, 7]), dev),
+            Tensor::<2, Int>::from_data(TensorData::new(toks, [n, 10]), dev),
+            lens,
+            Tensor::<1>::from_data(TensorData::new(labels, [n]), dev),
+        )
+    };
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+    for step in 0..=steps {
+        if step % 250 == 0 {
+            let rows: Vec<_> = test.iter().collect();
+            let (v, t, l, y) = batch(&rows, &cpu(false));
+            let q = to_vec(net.valid().forward(v, t, &l).narrow(1, 3, 1));
+            let y = to_vec(y);
+            let acc = q
+                .iter()
+                .zip(&y)
+                .filter(|(q, y)| (**q > 0.5) == (**y > 0.5))
+                .count() as f64
+                / y.len() as f64;
+            println!("step {step}: held-out accuracy {acc:.3}");
+        }
+        let rows: Vec<_> = (0..64)
+            .map(|_| &train[rng.random_range(0..train.len())])
+            .collect();
+        let (v, t, l, y) = batch(&rows, &dev);
+        let q = net.forward(v, t, &l).narrow(1, 3, 1).reshape([64]);
+        let loss = (q - y).powf_scalar(2.0).mean();
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        net = optim.step(lr, net, grads);
+    }
+}

@@ -235,7 +235,19 @@ fn her_grounds_the_instruction_in_a_two_object_room() {
         .unwrap();
         cfg.seed = 1;
         let (mut env, mut a, mut b) = (two(), two(), two());
-        let o = train(&cfg, &mut env, &mut a, &mut b, RunOptions::default()).unwrap();
+        // AGIR_DIAG_OUT: a directory to keep each method's run in (its network for
+        // `grounding_diagnostic_q_of_pickup_says_whether_the_faced_object_is_named`).
+        let out = std::env::var("AGIR_DIAG_OUT")
+            .ok()
+            .map(|d| std::path::PathBuf::from(d).join(method));
+        if let Some(d) = &out {
+            std::fs::create_dir_all(d).unwrap();
+        }
+        let opts = RunOptions {
+            run_dir: out.as_deref(),
+            ..RunOptions::default()
+        };
+        let o = train(&cfg, &mut env, &mut a, &mut b, opts).unwrap();
         let curve: Vec<String> = o
             .curve
             .iter()

@@ -129,3 +129,46 @@ fn dqn_agents_built_on_concurrent_threads_are_the_same() {
         assert_eq!(h.join().unwrap(), want);
     }
 }
+
+#[test]
+fn generator_training_with_dropout_is_the_same_on_concurrent_threads() {
+    use agir_learn::higher::generator::{
+        train_generator, views_tensor, GeneratorConfig, GeneratorTraining, Pair,
+    };
+    fn trained() -> Vec<f32> {
+        let cfg = GeneratorConfig {
+            hidden: 32,
+            mlp: 32,
+            dropout: 0.5,
+            ..GeneratorConfig::default()
+        };
+        let pairs: Vec<Pair> = (0..16u32)
+            .map(|k| Pair {
+                view: (0..7 * 7 * 4)
+                    .map(|i| ((i as u32 * 7 + k) % 6) as u8)
+                    .collect(),
+                sentence: vec![25, 1 + k % 4, 7 + k % 6, 13 + k % 2, 26, 0, 0, 0, 0, 0],
+            })
+            .collect();
+        let t = GeneratorTraining {
+            steps: 15,
+            batch: 8,
+            lr: 1e-3,
+            seed: 9,
+        };
+        let g = train_generator(&cfg, &pairs, &t).unwrap().valid();
+        let views: Vec<&[u8]> = pairs.iter().map(|p| p.view.as_slice()).collect();
+        let sentences: Vec<i64> = pairs
+            .iter()
+            .flat_map(|p| p.sentence.iter().map(|&x| i64::from(x)))
+            .collect();
+        let dev = cpu(false);
+        let toks = Tensor::<2, Int>::from_data(TensorData::new(sentences, [16, 10]), &dev);
+        to_vec(g.loss(views_tensor(&views, 4, 7, &dev), toks, None))
+    }
+    let want = trained();
+    let handles: Vec<_> = (0..3).map(|_| std::thread::spawn(trained)).collect();
+    for h in handles {
+        assert_eq!(h.join().unwrap(), want);
+    }
+}

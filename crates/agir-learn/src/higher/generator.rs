@@ -166,23 +166,39 @@ impl InstructionGenerator {
     }
 
     /// Vocabulary log-probabilities `[B, T, vocab]` of the next token after each of `inputs`
-    /// `[B, T]`, from the views' initial state.
-    fn next_token_log_probs(&self, views: Tensor<4>, inputs: Tensor<2, Int>) -> Tensor<3> {
+    /// `[B, T]`, from the views' initial state; dropout on the MLP's hidden layer drawn from
+    /// `dropout` when one is given (training).
+    fn next_token_log_probs(
+        &self,
+        views: Tensor<4>,
+        inputs: Tensor<2, Int>,
+        dropout: Option<&mut rand_pcg::Pcg64Mcg>,
+    ) -> Tensor<3> {
         let h0 = self.encode(views);
         let (hs, _) = self
             .gru
             .forward_sequence(self.embedding.forward(inputs), h0, None);
-        let x = self.dropout.forward(relu(self.mlp.forward(hs)));
+        let [b, t, _] = hs.dims();
+        let hidden = relu(self.mlp.forward(hs)).flatten::<2>(0, 1);
+        let x = crate::nn::seeded_dropout(hidden, self.dropout.prob, dropout);
+        let x = x.reshape([b, t, self.out.weight.dims()[0]]);
         log_softmax(self.out.forward(x), 2)
     }
 
     /// The teacher-forced cross-entropy of `sentences` `[B, L]` (`BEG words END PAD...`) given
     /// the views: the mean over the non-padding targets of `-log p(token_t | tokens_<t, view)`.
-    pub fn loss(&self, views: Tensor<4>, sentences: Tensor<2, Int>) -> Tensor<1> {
+    /// Dropout masks are drawn from `dropout` (the generator's own stream, so that training
+    /// is the same whatever else the process runs); `None` trains without dropout.
+    pub fn loss(
+        &self,
+        views: Tensor<4>,
+        sentences: Tensor<2, Int>,
+        dropout: Option<&mut rand_pcg::Pcg64Mcg>,
+    ) -> Tensor<1> {
         let [batch, len] = sentences.dims();
         let inputs = sentences.clone().narrow(1, 0, len - 1);
         let targets = sentences.narrow(1, 1, len - 1);
-        let log_p = self.next_token_log_probs(views, inputs);
+        let log_p = self.next_token_log_probs(views, inputs, dropout);
         let picked = log_p
             .gather(2, targets.clone().unsqueeze_dim::<3>(2))
             .reshape([batch, len - 1]);
@@ -296,6 +312,7 @@ pub fn train_generator(
         return Err(GeneratorError::Size);
     }
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(t.seed ^ 0x6e6e_7261_7465);
+    let mut dropout = rand_pcg::Pcg64Mcg::seed_from_u64(t.seed ^ 0x64_726f_706f_7574);
     let mut optim = AdamConfig::new().init();
     for _ in 0..t.steps {
         let batch: Vec<&Pair> = (0..t.batch.max(1))
@@ -307,7 +324,11 @@ pub fn train_generator(
             .flat_map(|p| p.sentence.iter().map(|&x| i64::from(x)))
             .collect();
         let toks = Tensor::<2, Int>::from_data(TensorData::new(toks, [batch.len(), len]), &device);
-        let loss = g.loss(views_tensor(&views, cfg.channels, cfg.view, &device), toks);
+        let loss = g.loss(
+            views_tensor(&views, cfg.channels, cfg.view, &device),
+            toks,
+            Some(&mut dropout),
+        );
         let grads = GradientsParams::from_grads(loss.backward(), &g);
         g = optim.step(t.lr, g, grads);
     }

@@ -2,9 +2,9 @@
 //! pairs collected from successful episodes, (re)training at the schedule's dataset sizes
 //! from the current weights, the validation split and gate, and greedy relabelling sentences.
 //!
-//! A round's batches and dropout draw from streams of (seed, round) only, and the round holds
-//! the lock of [`crate::nn::seeded`], so a run's generator is the same whatever other runs
-//! train beside it (`--jobs`) and after a resume.
+//! A round's batches and dropout masks draw from streams of (seed, round) only, never from
+//! the backend's global stream, so a run's generator is the same whatever other runs train
+//! beside it (`--jobs`) and after a resume.
 
 use burn::module::Module;
 use burn::optim::{GradientsParams, ModuleOptimizer};
@@ -156,30 +156,32 @@ impl LearntGenerator {
         let round = self.state.rounds;
         let seed = self.seed ^ round.wrapping_mul(0x9E37_79B9_7F4A_7C15);
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let mut dropout = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x64_726f_706f_7574);
         let (cfg, sched) = (self.cfg, self.schedule.clone());
         let len = self.state.pairs[0].sentence.len();
         let mut net = self.net.clone();
         let mut optim = std::mem::replace(&mut self.optim, adam());
         let pairs = &self.state.pairs[..n_train];
-        crate::nn::seeded(seed, |device| {
-            for _ in 0..sched.steps_per_round {
-                let batch: Vec<&PositivePair> = (0..sched.batch)
-                    .map(|_| &pairs[rng.random_range(0..pairs.len())])
-                    .collect();
-                let views: Vec<&[u8]> = batch.iter().map(|p| p.view.as_slice()).collect();
-                let tokens: Vec<i64> = batch
-                    .iter()
-                    .flat_map(|p| p.sentence.iter().map(|&t| i64::from(t)))
-                    .collect();
-                let tokens = Tensor::<2, Int>::from_data(
-                    TensorData::new(tokens, [batch.len(), len]),
-                    device,
-                );
-                let loss = net.loss(views_tensor(&views, cfg.channels, cfg.view, device), tokens);
-                let grads = GradientsParams::from_grads(loss.backward(), &net);
-                net = optim.step(sched.lr, net.clone(), grads);
-            }
-        });
+        let device = &crate::nn::cpu(true);
+        for _ in 0..sched.steps_per_round {
+            let batch: Vec<&PositivePair> = (0..sched.batch)
+                .map(|_| &pairs[rng.random_range(0..pairs.len())])
+                .collect();
+            let views: Vec<&[u8]> = batch.iter().map(|p| p.view.as_slice()).collect();
+            let tokens: Vec<i64> = batch
+                .iter()
+                .flat_map(|p| p.sentence.iter().map(|&t| i64::from(t)))
+                .collect();
+            let tokens =
+                Tensor::<2, Int>::from_data(TensorData::new(tokens, [batch.len(), len]), device);
+            let loss = net.loss(
+                views_tensor(&views, cfg.channels, cfg.view, device),
+                tokens,
+                Some(&mut dropout),
+            );
+            let grads = GradientsParams::from_grads(loss.backward(), &net);
+            net = optim.step(sched.lr, net.clone(), grads);
+        }
         self.net = net;
         self.optim = optim;
         self.state.rounds += 1;
