@@ -8,6 +8,11 @@
 //! length-normalised to norm `sqrt(dim)` as Kaldi's x-vector recipe does before scoring.
 //! Deterministic and weight-free. (The thesis' Kaldi x-vector cannot be obtained; see
 //! docs/isr.md.)
+//!
+//! [`EncoderConfig::Ge2e`]: the pretrained GE2E d-vector ([`crate::ge2e`], 256 numbers from
+//! the 16 kHz mel spectrogram of [`crate::mel`]; a word over its own frames, a sentence by
+//! partials), then the same LDA to 128 and length normalisation, as the thesis projects its
+//! x-vectors.
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -19,7 +24,9 @@ use crate::corpus::{vocabulary_spans, word_frames, Corpus, Speaker, Split};
 use crate::error::{Result, SpeechError};
 use crate::features::Features;
 use crate::front_end::FrontEnd;
+use crate::ge2e::Ge2e;
 use crate::lda::Lda;
+use crate::mel::{encoder_signal, MelSpectrogram, HOP, N_MELS, SAMPLE_RATE};
 use crate::read_audio;
 
 /// Which encoder, with its settings (part of the embeddings' cache key).
@@ -32,6 +39,17 @@ pub enum EncoderConfig {
         dim: usize,
         /// Shrinkage of the within-speaker scatter toward the identity.
         shrinkage: f64,
+    },
+    /// The pretrained GE2E d-vector, LDA, length normalisation.
+    Ge2e {
+        /// Output dimension of the LDA (the thesis' 128).
+        dim: usize,
+        /// Shrinkage of the within-speaker scatter toward the identity.
+        shrinkage: f64,
+        /// The converted weights (none: [`crate::ge2e::default_weights_path`]). Not part of
+        /// the cache key: the key holds the file's size instead.
+        #[serde(skip)]
+        weights: Option<PathBuf>,
     },
 }
 
@@ -49,13 +67,50 @@ impl EncoderConfig {
     pub fn name(&self) -> &'static str {
         match self {
             EncoderConfig::MfccLda { .. } => "mfcc-lda",
+            EncoderConfig::Ge2e { .. } => "ge2e",
         }
+    }
+
+    /// The encoder named `name` on the command line with its default settings.
+    pub fn from_name(name: &str) -> Result<EncoderConfig> {
+        match name {
+            "mfcc-lda" => Ok(EncoderConfig::default()),
+            "ge2e" => Ok(EncoderConfig::Ge2e {
+                dim: 128,
+                shrinkage: 0.1,
+                weights: None,
+            }),
+            other => Err(SpeechError::Invalid(format!(
+                "unknown encoder `{other}`: mfcc-lda (MFCC statistics + LDA, no weights) or \
+                 ge2e (the pretrained d-vector: python3 scripts/speech/fetch_ge2e.py)"
+            ))),
+        }
+    }
+
+    /// The GE2E weights' path (`None` for the other encoders).
+    pub fn weights_path(&self) -> Option<PathBuf> {
+        match self {
+            EncoderConfig::Ge2e { weights, .. } => Some(
+                weights
+                    .clone()
+                    .unwrap_or_else(crate::ge2e::default_weights_path),
+            ),
+            EncoderConfig::MfccLda { .. } => None,
+        }
+    }
+
+    /// The same encoder with an LDA to `dim` dimensions.
+    pub fn with_dim(mut self, to: usize) -> EncoderConfig {
+        match &mut self {
+            EncoderConfig::MfccLda { dim, .. } | EncoderConfig::Ge2e { dim, .. } => *dim = to,
+        }
+        self
     }
 
     /// The output dimension.
     pub fn dim(&self) -> usize {
         match self {
-            EncoderConfig::MfccLda { dim, .. } => *dim,
+            EncoderConfig::MfccLda { dim, .. } | EncoderConfig::Ge2e { dim, .. } => *dim,
         }
     }
 }
@@ -136,18 +191,7 @@ fn raw_speaker(front: &FrontEnd, speaker: &Speaker) -> Result<RawSpeaker> {
             );
         }
         let (rate, samples, features) = &per_sentence[sentence];
-        if span.end > *samples {
-            let u = speaker
-                .utterance(sentence)
-                .expect("checked by Corpus::open");
-            return Err(SpeechError::format(
-                &u.audio,
-                format!(
-                    "the word {:?} ends at sample {} of {sentence}.WRD but the audio has {samples}                      samples at {rate} Hz: the .WRD offsets must count samples of this file                      (TIMIT's are at 16 kHz; was the audio resampled or cut?)",
-                    span.word, span.end
-                ),
-            ));
-        }
+        check_span(speaker, sentence, span, *rate, *samples)?;
         let cfg = front.mfcc().config();
         let range = word_frames(
             span,
@@ -166,6 +210,71 @@ fn raw_speaker(front: &FrontEnd, speaker: &Speaker) -> Result<RawSpeaker> {
     Ok(RawSpeaker { words, sentences })
 }
 
+/// Refuses a word of `sentence`'s .WRD that ends after its audio's `samples`.
+fn check_span(
+    speaker: &Speaker,
+    sentence: &str,
+    span: &crate::corpus::WordSpan,
+    rate: u32,
+    samples: usize,
+) -> Result<()> {
+    if span.end <= samples {
+        return Ok(());
+    }
+    let u = speaker
+        .utterance(sentence)
+        .expect("checked by Corpus::open");
+    Err(SpeechError::format(
+        &u.audio,
+        format!(
+            "the word {:?} ends at sample {} of {sentence}.WRD but the audio has {samples} \
+             samples at {rate} Hz: the .WRD offsets must count samples of this file (TIMIT's \
+             are at 16 kHz; was the audio resampled or cut?)",
+            span.word, span.end
+        ),
+    ))
+}
+
+/// A speaker's raw d-vectors: each word over its own mel frames (cut from its sentence's
+/// spectrogram), each voice-print sentence by partials.
+fn ge2e_speaker(net: &Ge2e, front: &MelSpectrogram, speaker: &Speaker) -> Result<RawSpeaker> {
+    let spans = vocabulary_spans(speaker)?;
+    let mut per_sentence = std::collections::HashMap::new();
+    let mut ranges = Vec::with_capacity(spans.len());
+    for (sentence, span) in &spans {
+        if !per_sentence.contains_key(sentence) {
+            let u = speaker
+                .utterance(sentence)
+                .expect("checked by Corpus::open");
+            let audio = read_audio(&u.audio)?;
+            let signal = encoder_signal(&audio, &u.audio)?;
+            per_sentence.insert(*sentence, (signal.len(), front.compute(&signal)));
+        }
+        let (samples, mel) = &per_sentence[sentence];
+        check_span(speaker, sentence, span, SAMPLE_RATE, *samples)?;
+        let range = word_frames(span, SAMPLE_RATE, SAMPLE_RATE, (0, HOP), mel.len());
+        ranges.push((*sentence, range));
+    }
+    let words: Vec<&[[f32; N_MELS]]> = ranges
+        .iter()
+        .map(|(s, r)| &per_sentence[s].1[r.clone()])
+        .collect();
+    let as_f64 = |v: Vec<f32>| v.into_iter().map(f64::from).collect::<Vec<f64>>();
+    let words = net
+        .embed_sequences(&words)
+        .into_iter()
+        .map(as_f64)
+        .collect();
+    let mut sentences = Vec::new();
+    for u in speaker.voice_print_utterances() {
+        let audio = read_audio(&u.audio)?;
+        let signal = encoder_signal(&audio, &u.audio)?;
+        let mel = front.compute(&signal);
+        sentences.push(as_f64(net.embed_utterance(&mel, signal.len())));
+    }
+    Ok(RawSpeaker { words, sentences })
+}
+
 fn length_normalised(x: Vec<f64>) -> Vec<f32> {
     let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
     let target = (x.len() as f64).sqrt();
@@ -175,13 +284,53 @@ fn length_normalised(x: Vec<f64>) -> Vec<f32> {
 /// Embeds every speaker of `corpus` (the LDA fitted on its training speakers' words and
 /// sentences, one class per speaker).
 pub fn embed_corpus(corpus: &Corpus, encoder: &EncoderConfig) -> Result<EmbeddedCorpus> {
-    let EncoderConfig::MfccLda { dim, shrinkage } = encoder;
-    let front = FrontEnd::thesis(true)?;
-    let raw: Vec<RawSpeaker> = corpus
+    let (dim, shrinkage) = match encoder {
+        EncoderConfig::MfccLda { dim, shrinkage } | EncoderConfig::Ge2e { dim, shrinkage, .. } => {
+            (dim, shrinkage)
+        }
+    };
+    // LDA to `dim` needs `dim + 1` classes (training speakers) and inputs of `dim` numbers:
+    // checked before the (long) embedding.
+    let train = corpus
         .speakers
-        .par_iter()
-        .map(|s| raw_speaker(&front, s))
-        .collect::<Result<_>>()?;
+        .iter()
+        .filter(|s| s.split == Split::Train)
+        .count();
+    let inputs = match encoder {
+        EncoderConfig::MfccLda { .. } => 20 + 20 * 21 / 2,
+        EncoderConfig::Ge2e { .. } => crate::ge2e::HIDDEN,
+    };
+    if *dim == 0 || *dim > inputs.min(train.saturating_sub(1)) {
+        return Err(SpeechError::format(
+            &corpus.root,
+            format!(
+                "the {} encoder's LDA to {dim} dimensions needs between 1 and min({inputs} \
+                 inputs, TRAIN speakers - 1 = {}): use a corpus with more training speakers \
+                 or a smaller dimension (`agir repro isr --scale smoke` uses 32)",
+                encoder.name(),
+                train.saturating_sub(1)
+            ),
+        ));
+    }
+    let raw: Vec<RawSpeaker> = match encoder.weights_path() {
+        None => {
+            let front = FrontEnd::thesis(true)?;
+            corpus
+                .speakers
+                .par_iter()
+                .map(|s| raw_speaker(&front, s))
+                .collect::<Result<_>>()?
+        }
+        Some(path) => {
+            let net = Ge2e::load(&path)?;
+            let front = MelSpectrogram::new();
+            corpus
+                .speakers
+                .par_iter()
+                .map(|s| ge2e_speaker(&net, &front, s))
+                .collect::<Result<_>>()?
+        }
+    };
     let mut samples = Vec::new();
     let mut classes = Vec::new();
     for (i, (s, r)) in corpus.speakers.iter().zip(&raw).enumerate() {
@@ -253,6 +402,10 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 pub fn cache_key(corpus: &Corpus, encoder: &EncoderConfig) -> Result<String> {
     let mut text =
         serde_json::to_string(encoder).map_err(|e| SpeechError::Invalid(e.to_string()))?;
+    if let Some(w) = encoder.weights_path() {
+        let m = std::fs::metadata(&w).map_err(|e| SpeechError::io(&w, e))?;
+        text.push_str(&format!("\nweights {}", m.len()));
+    }
     for s in &corpus.speakers {
         for u in s.utterances.values() {
             for p in std::iter::once(&u.audio).chain(u.words.iter()) {

@@ -12,6 +12,8 @@
 //! - [`front_end`]: the three in one call, as the thesis applies them;
 //! - [`features`]: the frame-by-coefficient matrix they produce;
 //! - [`lda`]: Fisher's linear discriminant analysis, deterministic;
+//! - [`mel`]: the 16 kHz linear mel spectrogram of the GE2E encoder (librosa's);
+//! - [`ge2e`]: the pretrained GE2E d-vector (Resemblyzer's weights, fetched by a script);
 //! - [`encoder`]: speaker encoders, a corpus to word embeddings and voice prints (cached);
 //! - [`scoring`]: cosine scoring of random-word games, the corpus' calibration check;
 //! - [`synth`]: the synthetic TIMIT-layout corpus, spoken by espeak-ng (opened at run time).
@@ -24,7 +26,9 @@ pub mod encoder;
 pub mod error;
 pub mod features;
 pub mod front_end;
+pub mod ge2e;
 pub mod lda;
+pub mod mel;
 pub mod mfcc;
 pub mod resample;
 pub mod scoring;

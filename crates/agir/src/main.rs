@@ -230,7 +230,9 @@ enum Experiment {
         /// A TIMIT-layout corpus (default: generate the synthetic one into OUT/corpus).
         #[arg(long)]
         corpus: Option<PathBuf>,
-        /// The speaker encoder: mfcc-lda (the GE2E d-vector is not built yet).
+        /// The speaker encoder: mfcc-lda (MFCC statistics + LDA, no weights) or ge2e (the
+        /// pretrained GE2E d-vector + LDA; fetch its weights once with `python3
+        /// scripts/speech/fetch_ge2e.py`).
         #[arg(long, default_value = "mfcc-lda")]
         encoder: String,
         /// smoke (80 speakers, LDA to 32, short trainings: minutes) or paper (630 speakers,
@@ -285,6 +287,7 @@ fn experiment_of(e: Experiment, command: String) -> commands::repro::Request {
             exp: agir_lab::experiments::isr::Isr {
                 corpus,
                 scale: agir_lab::experiments::isr::IsrScale::Smoke,
+                encoder: agir_speech::EncoderConfig::default(),
                 seeds,
                 out,
                 command: command.clone(),

@@ -52,13 +52,11 @@ impl IsrScale {
         }
     }
 
-    fn encoder(self) -> EncoderConfig {
+    /// `encoder` at the scale's LDA dimension (smoke: 32, for 64 training speakers).
+    fn encoder(self, encoder: &EncoderConfig) -> EncoderConfig {
         match self {
-            IsrScale::Smoke => EncoderConfig::MfccLda {
-                dim: 32,
-                shrinkage: 0.1,
-            },
-            IsrScale::Paper => EncoderConfig::default(),
+            IsrScale::Smoke => encoder.clone().with_dim(32),
+            IsrScale::Paper => encoder.clone(),
         }
     }
 
@@ -109,6 +107,8 @@ pub struct Isr {
     pub corpus: Option<PathBuf>,
     /// The scale.
     pub scale: IsrScale,
+    /// The speaker encoder (its LDA dimension is the scale's).
+    pub encoder: EncoderConfig,
     /// Seeds `0..seeds`.
     pub seeds: u64,
     /// The output directory.
@@ -404,7 +404,7 @@ impl Isr {
             agir_speech::Corpus::open(&corpus_dir).map_err(|e| LabError::Run(e.to_string()))?;
         let (embedded, cached) = agir_speech::embed_corpus_cached(
             &corpus,
-            &self.scale.encoder(),
+            &self.scale.encoder(&self.encoder),
             &self.out.join("embeddings"),
         )
         .map_err(|e| LabError::Run(e.to_string()))?;

@@ -51,10 +51,7 @@ pub fn run(req: Request) -> Result<ExitCode> {
                 "paper" => IsrScale::Paper,
                 other => anyhow::bail!("--scale {other:?}: the scales of isr are smoke and paper"),
             };
-            anyhow::ensure!(
-                encoder == "mfcc-lda",
-                "--encoder {encoder:?}: the encoders built are mfcc-lda (the GE2E d-vector is not built yet)"
-            );
+            exp.encoder = crate::commands::speech::encoder_of(&encoder)?;
             exp.run()?
         }
         Request::Higher(exp, jobs) => experiments::run(&exp, jobs)?,

@@ -54,7 +54,7 @@ pub enum SpeechWhat {
         /// A TIMIT-layout corpus (real TIMIT or `agir speech corpus`).
         #[arg(long)]
         corpus: PathBuf,
-        /// The speaker encoder.
+        /// The speaker encoder: mfcc-lda or ge2e (see `agir repro isr --help`).
         #[arg(long, default_value = "mfcc-lda")]
         encoder: String,
         /// Where embeddings are cached (one file per corpus and encoder settings).
@@ -207,10 +207,17 @@ fn corpus(
 
 /// The encoder of `--encoder NAME`.
 pub fn encoder_of(name: &str) -> Result<agir_speech::EncoderConfig> {
-    match name {
-        "mfcc-lda" => Ok(agir_speech::EncoderConfig::default()),
-        other => anyhow::bail!("unknown encoder {other:?}: the encoders are mfcc-lda"),
+    let encoder = agir_speech::EncoderConfig::from_name(name)?;
+    if let Some(path) = encoder.weights_path() {
+        anyhow::ensure!(
+            path.exists(),
+            "--encoder {name}: no GE2E weights at {} (run `python3 scripts/speech/fetch_ge2e.py` \
+             once: it downloads Resemblyzer 0.1.4 from PyPI and converts its weights there; \
+             AGIR_GE2E_WEIGHTS names another file)",
+            path.display()
+        );
     }
+    Ok(encoder)
 }
 
 fn score(
