@@ -269,11 +269,9 @@ fn grounding_diagnostic_q_of_pickup_says_whether_the_faced_object_is_named() {
                 .count() as f64
                 / y.len() as f64;
             // Pairs are (named, other) on the same view: does the named one score higher?
-            let pairwise = q.chunks_exact(2).filter(|p| p[0] > p[1]).count() as f64
-                / (q.len() / 2) as f64;
-            println!(
-                "step {step}: held-out accuracy {acc:.3}, named above other {pairwise:.3}"
-            );
+            let pairwise =
+                q.chunks_exact(2).filter(|p| p[0] > p[1]).count() as f64 / (q.len() / 2) as f64;
+            println!("step {step}: held-out accuracy {acc:.3}, named above other {pairwise:.3}");
         }
         let rows: Vec<_> = (0..64)
             .map(|_| &train[rng.random_range(0..train.len())])

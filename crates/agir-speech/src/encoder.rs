@@ -24,7 +24,7 @@ use crate::corpus::{vocabulary_spans, word_frames, Corpus, Speaker, Split};
 use crate::error::{Result, SpeechError};
 use crate::features::Features;
 use crate::front_end::FrontEnd;
-use crate::ge2e::Ge2e;
+use crate::ge2e::{mean_direction, partials, Ge2e};
 use crate::lda::Lda;
 use crate::mel::{encoder_signal, MelSpectrogram, HOP, N_MELS, SAMPLE_RATE};
 use crate::read_audio;
@@ -235,12 +235,17 @@ fn check_span(
     ))
 }
 
-/// A speaker's raw d-vectors: each word over its own mel frames (cut from its sentence's
-/// spectrogram), each voice-print sentence by partials.
-fn ge2e_speaker(net: &Ge2e, front: &MelSpectrogram, speaker: &Speaker) -> Result<RawSpeaker> {
+/// A speaker's inputs to the GE2E encoder: each word's mel frames (cut from its sentence's
+/// spectrogram), each voice-print sentence's partials.
+struct SpeakerMels {
+    words: Vec<Vec<[f32; N_MELS]>>,
+    sentences: Vec<Vec<Vec<[f32; N_MELS]>>>,
+}
+
+fn ge2e_mels(front: &MelSpectrogram, speaker: &Speaker) -> Result<SpeakerMels> {
     let spans = vocabulary_spans(speaker)?;
     let mut per_sentence = std::collections::HashMap::new();
-    let mut ranges = Vec::with_capacity(spans.len());
+    let mut words = Vec::with_capacity(spans.len());
     for (sentence, span) in &spans {
         if !per_sentence.contains_key(sentence) {
             let u = speaker
@@ -253,26 +258,47 @@ fn ge2e_speaker(net: &Ge2e, front: &MelSpectrogram, speaker: &Speaker) -> Result
         let (samples, mel) = &per_sentence[sentence];
         check_span(speaker, sentence, span, SAMPLE_RATE, *samples)?;
         let range = word_frames(span, SAMPLE_RATE, SAMPLE_RATE, (0, HOP), mel.len());
-        ranges.push((*sentence, range));
+        words.push(mel[range].to_vec());
     }
-    let words: Vec<&[[f32; N_MELS]]> = ranges
-        .iter()
-        .map(|(s, r)| &per_sentence[s].1[r.clone()])
-        .collect();
-    let as_f64 = |v: Vec<f32>| v.into_iter().map(f64::from).collect::<Vec<f64>>();
-    let words = net
-        .embed_sequences(&words)
-        .into_iter()
-        .map(as_f64)
-        .collect();
     let mut sentences = Vec::new();
     for u in speaker.voice_print_utterances() {
         let audio = read_audio(&u.audio)?;
         let signal = encoder_signal(&audio, &u.audio)?;
-        let mel = front.compute(&signal);
-        sentences.push(as_f64(net.embed_utterance(&mel, signal.len())));
+        sentences.push(partials(&front.compute(&signal), signal.len()));
     }
-    Ok(RawSpeaker { words, sentences })
+    Ok(SpeakerMels { words, sentences })
+}
+
+/// Every speaker's raw d-vectors, the whole corpus' sequences batched together.
+fn ge2e_corpus(net: &Ge2e, corpus: &Corpus) -> Result<Vec<RawSpeaker>> {
+    let front = MelSpectrogram::new();
+    let mels: Vec<SpeakerMels> = corpus
+        .speakers
+        .par_iter()
+        .map(|s| ge2e_mels(&front, s))
+        .collect::<Result<_>>()?;
+    let mut seqs: Vec<&[[f32; N_MELS]]> = Vec::new();
+    for m in &mels {
+        seqs.extend(m.words.iter().map(Vec::as_slice));
+        seqs.extend(m.sentences.iter().flatten().map(Vec::as_slice));
+    }
+    let mut vectors = net.embed_many(&seqs).into_iter();
+    let as_f64 = |v: Vec<f32>| v.into_iter().map(f64::from).collect::<Vec<f64>>();
+    Ok(mels
+        .iter()
+        .map(|m| {
+            let words = vectors.by_ref().take(m.words.len()).map(as_f64).collect();
+            let sentences = m
+                .sentences
+                .iter()
+                .map(|parts| {
+                    let v: Vec<Vec<f32>> = vectors.by_ref().take(parts.len()).collect();
+                    as_f64(mean_direction(&v))
+                })
+                .collect();
+            RawSpeaker { words, sentences }
+        })
+        .collect())
 }
 
 fn length_normalised(x: Vec<f64>) -> Vec<f32> {
@@ -321,15 +347,7 @@ pub fn embed_corpus(corpus: &Corpus, encoder: &EncoderConfig) -> Result<Embedded
                 .map(|s| raw_speaker(&front, s))
                 .collect::<Result<_>>()?
         }
-        Some(path) => {
-            let net = Ge2e::load(&path)?;
-            let front = MelSpectrogram::new();
-            corpus
-                .speakers
-                .par_iter()
-                .map(|s| ge2e_speaker(&net, &front, s))
-                .collect::<Result<_>>()?
-        }
+        Some(path) => ge2e_corpus(&Ge2e::load(&path)?, corpus)?,
     };
     let mut samples = Vec::new();
     let mut classes = Vec::new();
@@ -459,6 +477,20 @@ pub fn embed_corpus_cached(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn encoders_are_named_and_an_unknown_name_lists_them() {
+        assert_eq!(
+            EncoderConfig::from_name("mfcc-lda").unwrap().name(),
+            "mfcc-lda"
+        );
+        let g = EncoderConfig::from_name("ge2e").unwrap();
+        assert_eq!((g.name(), g.dim()), ("ge2e", 128));
+        assert_eq!(g.clone().with_dim(32).dim(), 32);
+        assert!(g.weights_path().is_some());
+        let err = EncoderConfig::from_name("xvector").unwrap_err().to_string();
+        assert!(err.contains("mfcc-lda") && err.contains("ge2e"), "{err}");
+    }
 
     #[test]
     fn statistics_are_the_mean_and_the_covariance_triangle() {

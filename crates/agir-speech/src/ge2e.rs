@@ -206,27 +206,63 @@ impl Ge2e {
             .collect()
     }
 
+    /// The d-vectors of many sequences, in their order: batches of similar lengths (sorted,
+    /// [`BATCH`] at a time, on rayon's threads), so that each matrix product is large. A
+    /// sequence's d-vector does not depend on the others.
+    pub fn embed_many(&self, seqs: &[&[[f32; N_MELS]]]) -> Vec<Vec<f32>> {
+        use rayon::prelude::*;
+        let mut order: Vec<usize> = (0..seqs.len()).collect();
+        order.sort_by_key(|&i| (seqs[i].len(), i));
+        let batches: Vec<Vec<Vec<f32>>> = order
+            .par_chunks(BATCH)
+            .map(|chunk| {
+                let batch: Vec<&[[f32; N_MELS]]> = chunk.iter().map(|&i| seqs[i]).collect();
+                self.embed_sequences(&batch)
+            })
+            .collect();
+        let mut out = vec![Vec::new(); seqs.len()];
+        for (i, v) in order.into_iter().zip(batches.into_iter().flatten()) {
+            out[i] = v;
+        }
+        out
+    }
+
     /// The d-vector of an utterance of `samples` samples whose mel spectrogram (of the
     /// unpadded waveform) is `mel`: its partials' d-vectors averaged and renormalised.
     pub fn embed_utterance(&self, mel: &[[f32; N_MELS]], samples: usize) -> Vec<f32> {
-        let slices = partial_slices(samples);
-        // Padding the waveform with silence adds silent frames at the end (the frames of the
-        // centred spectrogram only see zeros there either way).
-        let silent = [0.0f32; N_MELS];
-        let padded: Vec<[f32; N_MELS]> = (0..slices.last().map_or(0, |r| r.end))
-            .map(|t| mel.get(t).copied().unwrap_or(silent))
-            .collect();
-        let parts: Vec<&[[f32; N_MELS]]> = slices.iter().map(|r| &padded[r.clone()]).collect();
-        let partials = self.embed_sequences(&parts);
-        let mut mean = vec![0.0f32; HIDDEN];
-        for p in &partials {
-            for (m, v) in mean.iter_mut().zip(p) {
-                *m += v / partials.len() as f32;
-            }
-        }
-        let norm = mean.iter().map(|a| a * a).sum::<f32>().sqrt().max(1e-12);
-        mean.into_iter().map(|a| a / norm).collect()
+        let parts = partials(mel, samples);
+        let parts: Vec<&[[f32; N_MELS]]> = parts.iter().map(Vec::as_slice).collect();
+        mean_direction(&self.embed_sequences(&parts))
     }
+}
+
+/// Sequences per batch of [`Ge2e::embed_many`].
+pub const BATCH: usize = 256;
+
+/// The partials of an utterance of `samples` samples whose mel spectrogram (of the unpadded
+/// waveform) is `mel` ([`partial_slices`]). Padding the waveform with silence, as Resemblyzer
+/// does to fill the last one, adds silent frames at the end: the centred spectrogram's frames
+/// only see zeros past the end either way.
+pub fn partials(mel: &[[f32; N_MELS]], samples: usize) -> Vec<Vec<[f32; N_MELS]>> {
+    partial_slices(samples)
+        .into_iter()
+        .map(|r| {
+            r.map(|t| mel.get(t).copied().unwrap_or([0.0; N_MELS]))
+                .collect()
+        })
+        .collect()
+}
+
+/// The mean of unit vectors, renormalised (an utterance's d-vector from its partials').
+pub fn mean_direction(vectors: &[Vec<f32>]) -> Vec<f32> {
+    let mut mean = vec![0.0f32; HIDDEN];
+    for p in vectors {
+        for (m, v) in mean.iter_mut().zip(p) {
+            *m += v / vectors.len() as f32;
+        }
+    }
+    let norm = mean.iter().map(|a| a * a).sum::<f32>().sqrt().max(1e-12);
+    mean.into_iter().map(|a| a / norm).collect()
 }
 
 impl Layer {

@@ -87,6 +87,23 @@ fn a_hand_written_corpus_reads_and_embeds() {
     .unwrap();
     assert_eq!(e.speakers[0].words.len(), 20);
     assert_eq!(e.speakers[0].voice_print.len(), 4);
+    // The GE2E encoder too, where its weights are (ge2e_reference.rs requires them in CI).
+    let ge2e = EncoderConfig::from_name("ge2e").unwrap().with_dim(4);
+    if ge2e.weights_path().is_some_and(|p| p.exists()) {
+        let g = embed_corpus(&c, &ge2e).unwrap();
+        assert_eq!(g.speakers.len(), 12);
+        assert_eq!(g.speakers[3].words.len(), 20);
+        let norm: f32 = g.speakers[3].voice_print.iter().map(|v| v * v).sum::<f32>();
+        assert!(
+            norm > 0.1,
+            "a voice print of mean unit-norm vectors: {norm}"
+        );
+        // Too many dimensions for 12 speakers is refused before anything is embedded.
+        let err = embed_corpus(&c, &ge2e.with_dim(20))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("TRAIN speakers"), "{err}");
+    }
     let _ = std::fs::remove_dir_all(root);
 }
 

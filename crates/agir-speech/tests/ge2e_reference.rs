@@ -128,6 +128,10 @@ fn a_segment_and_an_utterance_embed_as_resemblyzer_embeds_them() {
     let (mel, samples) = mel_of(&long);
     let got = net.embed_utterance(&mel, samples);
     assert_close(&got, &floats(&r["utterance_embedding"]), "utterance");
+    // Batched with others, in any order, a sequence keeps its d-vector.
+    let many = net.embed_many(&[&mel[..150], &mel[3..4], &mel[a..b], &mel[..60]]);
+    assert_close(&many[2], &floats(&r["segment_embedding"]), "embed_many");
+    assert_eq!(many[0], net.embed_sequences(&[&mel[..150]])[0]);
 }
 
 #[test]
