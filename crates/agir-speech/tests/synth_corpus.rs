@@ -67,10 +67,18 @@ fn a_generated_corpus_reads_back_with_every_word_and_is_byte_reproducible() {
         assert_eq!(s.utterances.len(), 10, "{}", s.id);
         assert_eq!(s.voice_print_utterances().count(), 8);
         let spans = vocabulary_spans(s).unwrap();
-        let sa1 = read_audio(&s.utterance("SA1").unwrap().audio).unwrap();
-        assert_eq!(sa1.sample_rate, 16000);
-        for (_, span) in &spans {
-            assert!(span.begin < span.end && span.end <= sa1.samples.len() + 16000);
+        for (sentence, span) in &spans {
+            let audio = read_audio(&s.utterance(sentence).unwrap().audio).unwrap();
+            assert_eq!(audio.sample_rate, 16000);
+            assert!(
+                span.begin < span.end && span.end <= audio.samples.len(),
+                "{} {sentence} {}: {}..{} of {} samples",
+                s.id,
+                span.word,
+                span.begin,
+                span.end,
+                audio.samples.len()
+            );
             // A word lasts between 40 ms and 1.5 s.
             let ms = (span.end - span.begin) as f64 / 16.0;
             assert!(

@@ -51,9 +51,11 @@ pub struct CorpusSpec {
     pub speakers: Option<usize>,
     /// The seed of every draw.
     pub seed: u64,
-    /// Per-utterance jitter of the voice (0: each speaker says everything the same way).
+    /// Per-utterance jitter of the voice (0: each speaker says everything the same way; 6 by
+    /// default, calibrated with -5 to 5 dB of noise so that the trained guesser with the
+    /// default encoder gets the thesis' 74 % at 5 guests and 3 random words: docs/isr.md).
     pub jitter: f64,
-    /// The SNR range of the additive white noise, dB (`None`: clean).
+    /// The SNR range of the additive white noise, dB (`None`: clean; -5 to 5 by default).
     pub snr_db: Option<(f64, f64)>,
     /// SPHERE (TIMIT's) or RIFF.
     pub format: AudioFormat,
@@ -64,8 +66,8 @@ impl Default for CorpusSpec {
         CorpusSpec {
             speakers: None,
             seed: 0,
-            jitter: 1.0,
-            snr_db: Some((5.0, 20.0)),
+            jitter: 6.0,
+            snr_db: Some((-5.0, 5.0)),
             format: AudioFormat::Sphere,
         }
     }

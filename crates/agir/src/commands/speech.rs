@@ -37,11 +37,12 @@ pub enum SpeechWhat {
         /// Seed of every draw (voices, sentences, jitter, noise).
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Per-utterance jitter of each voice (formants, pitch, rate); 0 for none.
-        #[arg(long, default_value_t = 1.0)]
+        /// Per-utterance jitter of each voice (formants, pitch, rate); 0 for none. The default
+        /// with the default noise is calibrated to the thesis' headline game (docs/isr.md).
+        #[arg(long, default_value_t = 6.0)]
         jitter: f64,
         /// Additive white noise at an SNR drawn per utterance, LOW:HIGH dB, or `clean`.
-        #[arg(long, default_value = "5:20")]
+        #[arg(long, default_value = "-5:5", allow_hyphen_values = true)]
         snr: String,
         /// Write RIFF WAV instead of TIMIT's NIST SPHERE.
         #[arg(long)]
