@@ -174,7 +174,14 @@ struct RawSpeaker {
     sentences: Vec<Vec<f64>>,
 }
 
-fn raw_speaker(front: &FrontEnd, speaker: &Speaker) -> Result<RawSpeaker> {
+/// The game's 20 words of `speaker`, each cut from its sentence's features: `features`
+/// computes a sentence's once from its audio (with the audio's path for errors), returning the
+/// audio's rate, its samples and the features; `cut` takes a word's part out of them.
+fn cut_words<F, W>(
+    speaker: &Speaker,
+    features: impl Fn(&crate::Audio, &Path) -> Result<F>,
+    cut: impl Fn(&F, &crate::corpus::WordSpan, u32) -> W,
+) -> Result<Vec<W>> {
     let spans = vocabulary_spans(speaker)?;
     let mut per_sentence = std::collections::HashMap::new();
     let mut words = Vec::with_capacity(spans.len());
@@ -184,24 +191,31 @@ fn raw_speaker(front: &FrontEnd, speaker: &Speaker) -> Result<RawSpeaker> {
                 .utterance(sentence)
                 .expect("checked by Corpus::open");
             let audio = read_audio(&u.audio)?;
-            let features = front.features(&audio)?;
-            per_sentence.insert(
-                *sentence,
-                (audio.sample_rate, audio.samples.len(), features),
-            );
+            let f = features(&audio, &u.audio)?;
+            per_sentence.insert(*sentence, (audio.sample_rate, audio.samples.len(), f));
         }
-        let (rate, samples, features) = &per_sentence[sentence];
+        let (rate, samples, f) = &per_sentence[sentence];
         check_span(speaker, sentence, span, *rate, *samples)?;
-        let cfg = front.mfcc().config();
-        let range = word_frames(
-            span,
-            *rate,
-            cfg.sample_rate,
-            front.mfcc().frame_geometry(),
-            features.frames(),
-        );
-        words.push(mfcc_statistics(&features.slice(range)));
+        words.push(cut(f, span, *rate));
     }
+    Ok(words)
+}
+
+fn raw_speaker(front: &FrontEnd, speaker: &Speaker) -> Result<RawSpeaker> {
+    let words = cut_words(
+        speaker,
+        |audio, _| front.features(audio),
+        |features, span, rate| {
+            let range = word_frames(
+                span,
+                rate,
+                front.mfcc().config().sample_rate,
+                front.mfcc().frame_geometry(),
+                features.frames(),
+            );
+            mfcc_statistics(&features.slice(range))
+        },
+    )?;
     let mut sentences = Vec::new();
     for u in speaker.voice_print_utterances() {
         let audio = read_audio(&u.audio)?;
@@ -243,23 +257,13 @@ struct SpeakerMels {
 }
 
 fn ge2e_mels(front: &MelSpectrogram, speaker: &Speaker) -> Result<SpeakerMels> {
-    let spans = vocabulary_spans(speaker)?;
-    let mut per_sentence = std::collections::HashMap::new();
-    let mut words = Vec::with_capacity(spans.len());
-    for (sentence, span) in &spans {
-        if !per_sentence.contains_key(sentence) {
-            let u = speaker
-                .utterance(sentence)
-                .expect("checked by Corpus::open");
-            let audio = read_audio(&u.audio)?;
-            let signal = encoder_signal(&audio, &u.audio)?;
-            per_sentence.insert(*sentence, (signal.len(), front.compute(&signal)));
-        }
-        let (samples, mel) = &per_sentence[sentence];
-        check_span(speaker, sentence, span, SAMPLE_RATE, *samples)?;
-        let range = word_frames(span, SAMPLE_RATE, SAMPLE_RATE, (0, HOP), mel.len());
-        words.push(mel[range].to_vec());
-    }
+    let words = cut_words(
+        speaker,
+        |audio, path| Ok(front.compute(&encoder_signal(audio, path)?)),
+        |mel: &Vec<[f32; N_MELS]>, span, rate| {
+            mel[word_frames(span, rate, SAMPLE_RATE, (0, HOP), mel.len())].to_vec()
+        },
+    )?;
     let mut sentences = Vec::new();
     for u in speaker.voice_print_utterances() {
         let audio = read_audio(&u.audio)?;
