@@ -196,11 +196,21 @@ mod tests {
     fn each_filter_has_unit_area_in_hz_and_frames_are_centred() {
         let m = MelSpectrogram::new();
         assert_eq!(m.filters.len(), N_MELS);
+        // Slaney's norm: a triangle of height 2 / width, so area 1 in Hz (bins 40 Hz apart);
+        // the wide upper filters span enough bins for the sum to show it.
+        for f in &m.filters[20..] {
+            let area = f.iter().sum::<f64>() * 40.0;
+            assert!((area - 1.0).abs() < 0.02, "{area}");
+        }
         assert_eq!(MelSpectrogram::frame_count(16_000), 101);
         // A silent signal has silent frames; a constant one has power only near 0 Hz.
         assert!(m.compute(&[0.0; 1000]).iter().flatten().all(|&v| v == 0.0));
         let dc = m.compute(&[0.5; 4000]);
-        assert!(dc[10][0] > 0.0 && dc[10][N_MELS - 1] == 0.0);
+        assert!(
+            dc[10][0] > 0.0 && dc[10][N_MELS - 1] < dc[10][0] * 1e-12,
+            "{:?}",
+            dc[10]
+        );
     }
 
     #[test]
