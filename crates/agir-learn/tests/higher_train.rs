@@ -234,6 +234,10 @@ fn her_grounds_the_instruction_in_a_two_object_room() {
         ))
         .unwrap();
         cfg.seed = 1;
+        // AGIR_DIAG_UNIFORM=1: uniform replay (the prototype P's) instead of PER.
+        if std::env::var("AGIR_DIAG_UNIFORM").as_deref() == Ok("1") {
+            cfg.prioritized = None;
+        }
         let (mut env, mut a, mut b) = (two(), two(), two());
         // AGIR_DIAG_OUT: a directory to keep each method's run in (its network for
         // `grounding_diagnostic_q_of_pickup_says_whether_the_faced_object_is_named`).
