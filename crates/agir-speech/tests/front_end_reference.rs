@@ -2,36 +2,16 @@
 //! `resample_poly` on committed waveforms (`scripts/speech/make_mfcc_fixtures.py` wrote them):
 //! MFCC and CMN to 1e-9, resampling to 1e-9, SPHERE and RIFF reading to the sample.
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
-
 use agir_speech::{
     read_audio, sliding_cmn, CmnConfig, Features, FrontEnd, Mfcc, MfccConfig, Resampler,
 };
 use serde_json::Value;
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures")
-        .join(name)
-}
+mod common;
+use common::{fixture, floats as vector, gz_json};
 
 fn reference() -> Value {
-    let file = std::fs::File::open(fixture("mfcc-reference.json.gz")).unwrap();
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(file)
-        .read_to_string(&mut text)
-        .unwrap();
-    let v: Value = serde_json::from_str(&text).unwrap();
-    v["values"].clone()
-}
-
-fn vector(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+    gz_json("mfcc-reference.json.gz")["values"].clone()
 }
 
 fn matrix(v: &Value) -> Features {

@@ -5,35 +5,18 @@
 //! (`python3 scripts/speech/fetch_ge2e.py`; `AGIR_REQUIRE_GE2E=1` makes their absence a
 //! failure, as CI sets it).
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use agir_speech::ge2e::{default_weights_path, partial_slices, Ge2e};
 use agir_speech::mel::{encoder_signal, MelSpectrogram, N_MELS};
 use agir_speech::{read_audio, Audio};
 use serde_json::Value;
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures")
-        .join(name)
-}
+mod common;
+use common::{fixture, floats, gz_json};
 
 fn reference() -> Value {
-    let file = std::fs::File::open(fixture("ge2e-reference.json.gz")).unwrap();
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(file)
-        .read_to_string(&mut text)
-        .unwrap();
-    serde_json::from_str(&text).unwrap()
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+    gz_json("ge2e-reference.json.gz")
 }
 
 fn clip() -> Audio {

@@ -178,10 +178,10 @@ impl InstructionGenerator {
         let (hs, _) = self
             .gru
             .forward_sequence(self.embedding.forward(inputs), h0, None);
-        let [b, t, _] = hs.dims();
-        let hidden = relu(self.mlp.forward(hs)).flatten::<2>(0, 1);
-        let x = crate::nn::seeded_dropout(hidden, self.dropout.prob, dropout);
-        let x = x.reshape([b, t, self.out.weight.dims()[0]]);
+        let hidden = relu(self.mlp.forward(hs));
+        let [b, t, m] = hidden.dims();
+        let hidden = hidden.reshape([b * t, m]);
+        let x = crate::nn::seeded_dropout(hidden, self.dropout.prob, dropout).reshape([b, t, m]);
         log_softmax(self.out.forward(x), 2)
     }
 
