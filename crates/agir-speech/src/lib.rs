@@ -38,7 +38,7 @@ pub use audio::{read_audio, Audio, AudioFormat};
 pub use cmn::{sliding_cmn, CmnConfig};
 pub use corpus::{Corpus, Speaker, Split, VOCABULARY};
 pub use encoder::{
-    embed_corpus, embed_corpus_cached, EmbeddedCorpus, EncoderConfig, SpeakerEmbedding,
+    cache_key, embed_corpus, embed_corpus_cached, EmbeddedCorpus, EncoderConfig, SpeakerEmbedding,
 };
 pub use error::{Result, SpeechError};
 pub use features::Features;

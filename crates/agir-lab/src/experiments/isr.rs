@@ -8,6 +8,10 @@
 //! Figures: `fig-5.4.png` (the guesser against the number of words and of guests; the
 //! enquirer against the heuristic for T = 1..4) and `fig-5.5.png` (the enquirer's training
 //! curve with the baselines).
+//!
+//! Each seed's result is written to `OUT/seeds/<seed>.json` when it finishes; the same command
+//! run again (after a stop, or with more `--seeds`) reuses the finished seeds of the same
+//! embeddings and scale and runs only the others.
 
 use std::path::PathBuf;
 
@@ -22,6 +26,7 @@ use agir_learn::isr::{
 };
 use agir_speech::{EmbeddedCorpus, EncoderConfig, Split};
 use rand::SeedableRng;
+use rayon::prelude::*;
 
 use crate::error::LabError;
 use crate::plot::{self, Colour, Panel, Series};
@@ -117,6 +122,17 @@ pub struct Isr {
     pub command: String,
 }
 
+/// A finished seed, as `OUT/seeds/<seed>.json` holds it.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct SeedFile {
+    /// The embeddings' cache key (the corpus' files and the encoder's settings).
+    embeddings: String,
+    /// The scale's name.
+    scale: String,
+    seed: u64,
+    result: SeedResult,
+}
+
 /// The game's view of the speakers `ids` of an embedded corpus.
 pub fn speakers_of(e: &EmbeddedCorpus, ids: &[usize]) -> Speakers {
     let mut s = Speakers {
@@ -135,7 +151,7 @@ pub fn speakers_of(e: &EmbeddedCorpus, ids: &[usize]) -> Speakers {
 }
 
 /// What one seed measured.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SeedResult {
     /// Test accuracy of `random`, `heuristic`, `fixed_best`, `rl` at T = 3, 5 guests.
     pub accuracy: [f64; 4],
@@ -285,14 +301,24 @@ pub fn run_seed(
     let fixed = WordPolicy::Fixed(best_words(&scores, 3));
     let enquirer_cfg = EnquirerConfig::thesis(embedded.dim);
     let mut out = SeedResult::default();
-    for turns in 1..=4 {
-        let t = scale.enquirer(turns, seed);
-        let trained = train_enquirer(&enquirer_cfg, &guesser, &enquirer_s, &t).map_err(run)?;
-        eprintln!(
-            "[isr] seed {seed}: enquirer for T = {turns} trained on {} games, last rollout reward {:.3}",
-            t.total_games,
-            trained.curve.last().map_or(0.0, |c| c.1)
-        );
+    // The four enquirers are independent (each its own seeded parameters and stream): trained
+    // side by side on the machine's cores, then evaluated in order, so the result does not
+    // depend on the number of threads.
+    let enquirers: Vec<_> = (1..=4usize)
+        .into_par_iter()
+        .map(|turns| {
+            let t = scale.enquirer(turns, seed);
+            let trained = train_enquirer(&enquirer_cfg, &guesser, &enquirer_s, &t)?;
+            eprintln!(
+                "[isr] seed {seed}: enquirer for T = {turns} trained on {} games, last rollout reward {:.3}",
+                t.total_games,
+                trained.curve.last().map_or(0.0, |c| c.1)
+            );
+            Ok(trained)
+        })
+        .collect::<Result<_, String>>()
+        .map_err(run)?;
+    for (trained, turns) in enquirers.into_iter().zip(1..=4) {
         let sampler = GameSampler {
             guests: 5,
             words: turns,
@@ -413,10 +439,22 @@ impl Isr {
             embedded.speakers.len(),
             if cached { "cached" } else { "computed" }
         );
+        let key = agir_speech::cache_key(&corpus, &self.scale.encoder(&self.encoder))
+            .map_err(|e| LabError::Run(e.to_string()))?;
         let seeds = super::seeds(self.seeds)?;
         let mut results = Vec::new();
         for &seed in &seeds {
-            let r = run_seed(&embedded, self.scale, seed)?;
+            let r = match self.finished_seed(seed, &key)? {
+                Some(r) => {
+                    eprintln!("[isr] seed {seed}: finished before, reused");
+                    r
+                }
+                None => {
+                    let r = run_seed(&embedded, self.scale, seed)?;
+                    self.save_seed(seed, &key, &r)?;
+                    r
+                }
+            };
             eprintln!(
                 "[isr] seed {seed}: random {:.3}, heuristic {:.3}, fixed best {:.3}, rl {:.3}",
                 r.accuracy[0], r.accuracy[1], r.accuracy[2], r.accuracy[3]
@@ -424,6 +462,53 @@ impl Isr {
             results.push(r);
         }
         self.report(&seeds, &results)
+    }
+
+    fn seed_path(&self, seed: u64) -> PathBuf {
+        self.out.join("seeds").join(format!("{seed}.json"))
+    }
+
+    /// The result of `seed` if an earlier run of this experiment finished it; an error if the
+    /// file holds another experiment's seed (other embeddings or scale) or cannot be read.
+    fn finished_seed(&self, seed: u64, key: &str) -> Result<Option<SeedResult>, LabError> {
+        let path = self.seed_path(seed);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(LabError::io(&path, e)),
+        };
+        let file: SeedFile = serde_json::from_str(&text).map_err(|e| {
+            LabError::RunDir(format!(
+                "{}: not a finished ISR seed ({e}); delete it to run the seed again",
+                path.display()
+            ))
+        })?;
+        if file.embeddings != key || file.scale != self.scale.name() || file.seed != seed {
+            return Err(LabError::RunDir(format!(
+                "{} holds seed {} of another ISR experiment (embeddings {}, scale {}; this one: \
+                 {key}, {}): give another --out, or delete the directory's seeds/ to start over",
+                self.out.display(),
+                file.seed,
+                file.embeddings,
+                file.scale,
+                self.scale.name()
+            )));
+        }
+        Ok(Some(file.result))
+    }
+
+    fn save_seed(&self, seed: u64, key: &str, result: &SeedResult) -> Result<(), LabError> {
+        let path = self.seed_path(seed);
+        let dir = self.out.join("seeds");
+        std::fs::create_dir_all(&dir).map_err(|e| LabError::io(&dir, e))?;
+        let file = SeedFile {
+            embeddings: key.to_string(),
+            scale: self.scale.name().to_string(),
+            seed,
+            result: result.clone(),
+        };
+        let value = serde_json::to_value(&file).map_err(|e| LabError::Run(e.to_string()))?;
+        crate::run_dir::write_json(&path, &value)
     }
 
     fn report(&self, seeds: &[u64], results: &[SeedResult]) -> Result<Vec<String>, LabError> {
@@ -529,5 +614,64 @@ impl Isr {
             ));
         }
         Ok(lines)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn experiment(name: &str) -> Isr {
+        let out =
+            std::env::temp_dir().join(format!("agir-isr-seeds-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        Isr {
+            corpus: None,
+            scale: IsrScale::Smoke,
+            encoder: EncoderConfig::default(),
+            seeds: 2,
+            out,
+            command: String::new(),
+        }
+    }
+
+    fn result() -> SeedResult {
+        SeedResult {
+            accuracy: [0.1, 0.2, 0.3, 1.0 / 3.0],
+            jaccard: [0.5, 0.25, 1.0, 0.7],
+            by_words: vec![0.4, 0.6],
+            by_guests: vec![(2, 0.9), (5, 0.7)],
+            by_turns: vec![(1, 0.5, 0.45)],
+            curve: vec![(341, 0.6), (682, 0.65)],
+        }
+    }
+
+    #[test]
+    fn a_finished_seed_is_reused_exactly_and_only_by_the_same_experiment() {
+        let isr = experiment("reuse");
+        assert_eq!(isr.finished_seed(0, "mfcc-lda-1").unwrap(), None);
+        isr.save_seed(0, "mfcc-lda-1", &result()).unwrap();
+        assert_eq!(isr.finished_seed(0, "mfcc-lda-1").unwrap(), Some(result()));
+        assert_eq!(isr.finished_seed(1, "mfcc-lda-1").unwrap(), None);
+        // Other embeddings (another corpus or encoder) or another scale: refused, not mixed in.
+        let err = isr.finished_seed(0, "ge2e-2").unwrap_err().to_string();
+        assert!(
+            err.contains("another ISR experiment") && err.contains("--out"),
+            "{err}"
+        );
+        let paper = Isr {
+            scale: IsrScale::Paper,
+            ..isr.clone()
+        };
+        let err = paper
+            .finished_seed(0, "mfcc-lda-1")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("scale smoke"), "{err}");
+        // A damaged file says how to recover.
+        std::fs::write(isr.seed_path(0), "{\"embeddings\": ").unwrap();
+        let err = isr.finished_seed(0, "mfcc-lda-1").unwrap_err().to_string();
+        assert!(err.contains("0.json") && err.contains("delete it"), "{err}");
+        std::fs::remove_dir_all(&isr.out).unwrap();
     }
 }
