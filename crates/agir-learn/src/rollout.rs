@@ -371,6 +371,7 @@ pub fn score_intrinsic(
         episodic_count: &counts,
         done: &done,
         goal_reached: &goal_reached,
+        unrolls: unrolls.len(),
     };
     let bonus = method.rewards(&batch).map_err(|e| e.to_string())?;
     let losses = method.update(&batch).map_err(|e| e.to_string())?;

@@ -40,6 +40,7 @@ where
             episodic_count: &[n],
             done: &[st.done()],
             goal_reached: &[],
+            unrolls: 1,
         };
         out.push(method.rewards(&batch)?[0]);
         if st.done() {

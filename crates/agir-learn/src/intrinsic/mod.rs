@@ -93,6 +93,10 @@ pub struct TransitionBatch<'a> {
     /// The step reached the goal the environment had set the agent (AMIGo's teacher goals,
     /// [`FullState::goal_reached`]); empty when no environment sets goals.
     pub goal_reached: &'a [bool],
+    /// How many unrolls of equal length the transitions are, one after another (IMPALA's B;
+    /// 1 for a single sequence). The learnt bonuses' losses are summed over an unroll's steps
+    /// and averaged over unrolls, as the RIDE code's (and TorchBeast's policy losses).
+    pub unrolls: usize,
 }
 
 impl TransitionBatch<'_> {
@@ -104,6 +108,12 @@ impl TransitionBatch<'_> {
     /// Whether the batch is empty.
     pub fn is_empty(&self) -> bool {
         self.actions.is_empty()
+    }
+
+    /// Steps per unroll, `len / unrolls` (at least 1): the factor that turns a mean over the
+    /// transitions into RIDE's sum over steps of the mean over unrolls.
+    pub fn steps_per_unroll(&self) -> usize {
+        (self.len() / self.unrolls.max(1)).max(1)
     }
 
     /// Bytes of one observation.
@@ -126,6 +136,13 @@ impl TransitionBatch<'_> {
                 })
             }
         };
+        if n > 0 && !n.is_multiple_of(self.unrolls) {
+            return Err(IntrinsicError::Config(format!(
+                "a transition batch of {n} transitions cannot be {} unrolls of equal length \
+                 (set unrolls to the number of unrolls, 1 for one sequence)",
+                self.unrolls
+            )));
+        }
         let per_obs = "transitions x view x view x 3";
         shape("obs", self.obs.len(), n * self.obs_len(), per_obs)?;
         shape("next_obs", self.next_obs.len(), n * self.obs_len(), per_obs)?;
@@ -335,6 +352,7 @@ pub(crate) mod tests {
                 episodic_count: &self.episodic,
                 done: &self.done,
                 goal_reached: &[],
+                unrolls: 1,
             }
         }
     }
@@ -345,6 +363,27 @@ pub(crate) mod tests {
         o.keys.pop();
         let e = o.batch().check().unwrap_err();
         assert!(e.to_string().contains("next_state_key"), "{e}");
+    }
+
+    #[test]
+    fn a_batch_is_whole_unrolls_and_the_losses_scale_by_their_length() {
+        let o = Owned::new(&[0, 1, 2, 3], &[true; 4], &[1, 2, 3, 4], &[1; 4]);
+        let b = TransitionBatch {
+            unrolls: 2,
+            ..o.batch()
+        };
+        assert!(b.check().is_ok());
+        assert_eq!(b.steps_per_unroll(), 2);
+        assert_eq!(o.batch().steps_per_unroll(), 4);
+        for unrolls in [0, 3] {
+            let e = TransitionBatch {
+                unrolls,
+                ..o.batch()
+            }
+            .check()
+            .unwrap_err();
+            assert!(e.to_string().contains("unrolls of equal length"), "{e}");
+        }
     }
 
     #[test]

@@ -9,8 +9,8 @@ use burn::tensor::{Device, Tensor};
 use crate::nn::{grid_batch, MinigridConv, MinigridConvConfig, EMBEDDING_SCALE};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
 
-/// The RIDE/TorchBeast conv torso followed by linear layers (ReLU between them): a 7x7x3 view
-/// to a `sizes.last()`-dimensional embedding.
+/// The RIDE/TorchBeast conv torso, then linear layers where the view needs them (ReLU
+/// between them): a 7x7x3 view to an embedding.
 #[derive(Module, Debug)]
 pub(crate) struct ObsNet {
     conv: MinigridConv,
@@ -18,22 +18,26 @@ pub(crate) struct ObsNet {
 }
 
 impl ObsNet {
-    /// A net over `view x view x 3` views through hidden widths `hidden` to `out` features.
-    pub(crate) fn new(view: usize, hidden: &[usize], out: usize, device: &Device) -> ObsNet {
+    /// RIDE's `MinigridStateEmbeddingNet`, the embedding of its RIDE and RND models: three
+    /// `[conv 3x3 stride 2, ELU]` layers of 32, 32 and `out` channels over a `view x view x 3`
+    /// view scaled by 1/255 (a 7x7 view ends 1x1, so the embedding is the last layer's `out`
+    /// channels; a larger view is flattened through a linear layer to `out`), initialised
+    /// orthogonally with ReLU's gain and zero biases, as its `models.py`.
+    pub(crate) fn state_embedding(view: usize, out: usize, device: &Device) -> ObsNet {
         let conv_cfg = MinigridConvConfig {
             view,
+            last_filters: Some(out),
             ..MinigridConvConfig::default()
         };
-        let mut sizes = vec![conv_cfg.output_dim()];
-        sizes.extend_from_slice(hidden);
-        sizes.push(out);
-        ObsNet {
+        let flat = conv_cfg.output_dim();
+        let net = ObsNet {
             conv: conv_cfg.init(device),
-            fcs: sizes
-                .windows(2)
-                .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+            fcs: (flat != out)
+                .then(|| LinearConfig::new(flat, out).init(device))
+                .into_iter()
                 .collect(),
-        }
+        };
+        crate::nn::init::orthogonal(net, crate::nn::init::RELU_GAIN)
     }
 
     /// `n` views (u8, `[n, V, V, 3]`) to `[n, out]`.
@@ -68,6 +72,22 @@ pub(crate) fn step<M: Module>(
 ) -> M {
     let mut grads = GradientsParams::from_grads(loss.backward(), &module);
     clip_global_norm(&module, &mut grads, grad_clip);
+    optim.step(lr, module, grads)
+}
+
+/// One gradient step on `module` whose parts (`parts(module)`, each a sub-module) are clipped
+/// each on its own global norm, as RIDE clips its embedding, forward and inverse models (one
+/// `clip_grad_norm_` per model).
+pub(crate) fn step_clipping_parts<M: Module>(
+    optim: &mut ModuleOptimizer,
+    module: M,
+    loss: Tensor<1>,
+    lr: f64,
+    grad_clip: f32,
+    clip_parts: impl Fn(&M, &mut GradientsParams, f32),
+) -> M {
+    let mut grads = GradientsParams::from_grads(loss.backward(), &module);
+    clip_parts(&module, &mut grads, grad_clip);
     optim.step(lr, module, grads)
 }
 

@@ -9,7 +9,11 @@
 //! `phi` keeps what the agent controls) and a forward model (predict `phi(s_{t+1})` from
 //! `phi(s_t), a_t`), as in ICM (Pathak et al. 2017). Losses as in the RIDE code: forward x 10,
 //! inverse x 0.1; the forward loss is the (unsquared) L2 norm of the error, as `torch.norm` in
-//! RIDE's `losses.py` (mean over transitions), with the gradient flowing into both embeddings.
+//! RIDE's `losses.py`, with the gradient flowing into both embeddings; both losses summed over
+//! an unroll's steps and averaged over unrolls, as there. The networks are RIDE's MiniGrid
+//! ones (`models.py`): the state embedding is three convolutions ending in 128 channels, the
+//! models one hidden layer of 256, all initialised orthogonally with zero biases; the
+//! embedding, forward and inverse models are clipped each on its own gradient norm.
 
 use std::path::Path;
 
@@ -22,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use super::nets::{self, ObsNet};
 use super::{IntrinsicError, IntrinsicLosses, IntrinsicReward, TransitionBatch};
 use crate::nn::{cpu, seeded, to_vec, Mlp, MlpConfig};
+use crate::optim::clip_global_norm;
 
 /// RIDE's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -110,16 +115,23 @@ impl Ride {
     ) -> Result<Ride, IntrinsicError> {
         cfg.validate()?;
         let (e, h) = (cfg.embed, cfg.hidden);
-        let models = seeded(seed, |d| RideModels {
-            embedding: ObsNet::new(view, &[], e, d),
-            forward_model: MlpConfig {
-                sizes: vec![e + actions, h, e],
-            }
-            .init(d),
-            inverse_model: MlpConfig {
-                sizes: vec![2 * e, h, actions],
-            }
-            .init(d),
+        // RIDE's models.py: orthogonal weights (ReLU's gain in hidden layers, 1 in output
+        // layers), zero biases.
+        let gain = crate::nn::init::RELU_GAIN;
+        let models = seeded(seed, |d| {
+            crate::nn::materialised(RideModels {
+                embedding: ObsNet::state_embedding(view, e, d),
+                forward_model: MlpConfig {
+                    sizes: vec![e + actions, h, e],
+                }
+                .init(d)
+                .orthogonal(gain, 1.0),
+                inverse_model: MlpConfig {
+                    sizes: vec![2 * e, h, actions],
+                }
+                .init(d)
+                .orthogonal(gain, 1.0),
+            })
         });
         Ok(Ride {
             cfg,
@@ -207,14 +219,21 @@ impl IntrinsicReward for Ride {
         );
         let inverse = log_softmax(logits, 1).gather(1, taken).mean().neg();
         let (fv, iv) = (to_vec(forward.clone())[0], to_vec(inverse.clone())[0]);
-        let loss = forward * self.cfg.forward_coef + inverse * self.cfg.inverse_coef;
+        // RIDE's losses.py sums over an unroll's steps and averages over unrolls.
+        let scale = batch.steps_per_unroll() as f32;
+        let loss = (forward * self.cfg.forward_coef + inverse * self.cfg.inverse_coef) * scale;
         let models = self.models.clone();
-        self.models = nets::step(
+        self.models = nets::step_clipping_parts(
             &mut self.optim,
             models,
             loss,
             self.cfg.lr,
             self.cfg.grad_clip,
+            |m, grads, clip| {
+                clip_global_norm(&m.embedding, grads, clip);
+                clip_global_norm(&m.forward_model, grads, clip);
+                clip_global_norm(&m.inverse_model, grads, clip);
+            },
         );
         Ok(IntrinsicLosses {
             forward: Some(fv),
@@ -301,5 +320,118 @@ mod tests {
         );
         let bad = Owned::new(&[9], &[true], &[1], &[1]);
         assert!(m.update(&bad.batch()).is_err());
+    }
+
+    /// `unrolls` unrolls of `len` random-action steps on MultiRoom-N7-S4 (its 7 actions).
+    fn multiroom(unrolls: usize, len: usize, seed: u64) -> Owned {
+        use agir_core::Env;
+        use rand::{Rng, SeedableRng};
+        let mut env = agir_grid::envs::make("MiniGrid-MultiRoom-N7-S4-v0").unwrap();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let mut o = Owned::new(&[], &[], &[], &[]);
+        let mut obs = vec![0u8; 147];
+        let mut episode = seed * 1000;
+        env.reset(episode, &mut obs);
+        for _ in 0..unrolls * len {
+            let a = rng.random_range(0..7u32);
+            o.obs.extend_from_slice(&obs);
+            let st = env.step(&a, &mut obs).unwrap();
+            o.next_obs.extend_from_slice(&obs);
+            o.actions.push(a);
+            o.effective.push(st.feedback.effective);
+            o.keys.push(0);
+            o.episodic.push(1);
+            o.done.push(st.done());
+            if st.done() {
+                episode += 1;
+                env.reset(episode, &mut obs);
+            }
+        }
+        o
+    }
+
+    /// The inverse model learns which action was taken from the embeddings of MultiRoom
+    /// transitions at the preset's learning rate, with RIDE's initialisation and loss
+    /// reduction: the inverse loss falls clearly below chance (ln 7 = 1.946) in 200 updates.
+    /// With burn's default initialisation and losses averaged over all transitions it did not
+    /// move (docs/dowham.md). The forward loss is off here: at RIDE's weight of 10 it pulls
+    /// the embedding toward a constant and the inverse loss stays at chance, in agir and in
+    /// the reference alike on these transitions (`scripts/ride/inverse_reference.py`).
+    #[test]
+    fn the_inverse_model_learns_multiroom_actions_with_rides_initialisation() {
+        let cfg = RideConfig {
+            coef: 0.1,
+            forward_coef: 0.0,
+            ..RideConfig::default()
+        };
+        let mut ride = Ride::new(cfg, 7, 7, 0).unwrap();
+        let (unrolls, len) = (8, 50);
+        let pool: Vec<Owned> = (0..4).map(|s| multiroom(unrolls, len, s)).collect();
+        let held_out = multiroom(unrolls, len, 99);
+        fn held(o: &Owned, unrolls: usize) -> TransitionBatch<'_> {
+            TransitionBatch {
+                unrolls,
+                ..o.batch()
+            }
+        }
+        let first = ride.update(&held(&pool[0], unrolls)).unwrap();
+        for i in 0..200 {
+            ride.update(&held(&pool[i % pool.len()], unrolls)).unwrap();
+        }
+        // Measured on unseen transitions, with a negligible learning rate (the loss only).
+        ride.cfg.lr = 1e-30;
+        let last = ride.update(&held(&held_out, unrolls)).unwrap();
+        let (before, after) = (first.inverse.unwrap(), last.inverse.unwrap());
+        assert!(
+            (before - 7f32.ln()).abs() < 0.05,
+            "initial inverse loss {before}"
+        );
+        assert!(after < 1.80, "inverse loss {before} -> {after}");
+    }
+
+    /// The diagnostic behind `scripts/ride/inverse_reference.py`: RIDE's losses and mean
+    /// impact on MultiRoom transitions every 25 updates (env `FC`, `LR`, `STEPS`); with `DUMP`
+    /// set, writes the transitions there as JSON for the PyTorch reference instead.
+    #[test]
+    #[ignore = "a diagnostic: prints, asserts nothing"]
+    fn ride_losses_on_multiroom_transitions() {
+        let env = |k: &str, d: f64| {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(d)
+        };
+        let cfg = RideConfig {
+            coef: 0.1,
+            forward_coef: env("FC", 10.0) as f32,
+            lr: env("LR", 1e-4),
+            ..RideConfig::default()
+        };
+        let mut ride = Ride::new(cfg, 7, 7, 0).unwrap();
+        let (unrolls, len) = (8, 50);
+        let pool: Vec<Owned> = (0..4).map(|s| multiroom(unrolls, len, s)).collect();
+        if let Ok(path) = std::env::var("DUMP") {
+            let batches: Vec<_> = pool
+                .iter()
+                .map(|o| {
+                    serde_json::json!({"obs": o.obs, "next_obs": o.next_obs, "actions": o.actions})
+                })
+                .collect();
+            let all = serde_json::json!({"unrolls": unrolls, "len": len, "batches": batches});
+            std::fs::write(path, all.to_string()).unwrap();
+            return;
+        }
+        for i in 0..env("STEPS", 300.0) as usize {
+            let batch = TransitionBatch {
+                unrolls,
+                ..pool[i % pool.len()].batch()
+            };
+            let l = ride.update(&batch).unwrap();
+            if i % 25 == 0 {
+                let imp = ride.impact(&pool[0].batch());
+                let mean = imp.iter().sum::<f32>() / imp.len() as f32;
+                eprintln!("{i} {l:?} impact {mean:.5}");
+            }
+        }
     }
 }

@@ -7,7 +7,9 @@
 //! (`src/algos/rnd.py`) that the thesis compares with; `normalise = true` divides it by the
 //! running standard deviation of the raw bonuses instead (Burda et al. normalise by the std of
 //! intrinsic *returns*; per-step normalisation is the simpler form). The predictor loss is
-//! weighted by `loss_coef` (0.1 in the RIDE code's RND baseline).
+//! weighted by `loss_coef` (0.1 in the RIDE code's RND baseline), summed over an unroll's steps
+//! and averaged over unrolls as that code's `losses.py`; target and predictor are both its
+//! state embedding network (`ObsNet::state_embedding`, orthogonally initialised).
 
 use std::path::Path;
 
@@ -91,8 +93,8 @@ impl Rnd {
         // The target never trains: it lives on the device without autodiff.
         let (target, predictor) = seeded(seed, |d| {
             (
-                ObsNet::new(view, &[], cfg.embed, d).valid(),
-                ObsNet::new(view, &[cfg.embed], cfg.embed, d),
+                crate::nn::materialised(ObsNet::state_embedding(view, cfg.embed, d)).valid(),
+                crate::nn::materialised(ObsNet::state_embedding(view, cfg.embed, d)),
             )
         });
         Ok(Rnd {
@@ -161,11 +163,13 @@ impl IntrinsicReward for Rnd {
             .sqrt()
             .mean();
         let value = to_vec(loss.clone())[0];
+        // Summed over an unroll's steps and averaged over unrolls, as RIDE's losses.py.
+        let scale = batch.steps_per_unroll() as f32;
         let predictor = self.predictor.clone();
         self.predictor = nets::step(
             &mut self.optim,
             predictor,
-            loss * self.cfg.loss_coef,
+            loss * (self.cfg.loss_coef * scale),
             self.cfg.lr,
             self.cfg.grad_clip,
         );

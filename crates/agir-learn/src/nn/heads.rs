@@ -30,6 +30,22 @@ impl MlpConfig {
 }
 
 impl Mlp {
+    /// The same MLP redrawn as RIDE initialises its models ([`super::init::orthogonal`]): the
+    /// hidden layers with `hidden_gain`, the output layer with `out_gain`, biases zero.
+    pub fn orthogonal(self, hidden_gain: f64, out_gain: f64) -> Mlp {
+        let last = self.layers.len().saturating_sub(1);
+        Mlp {
+            layers: self
+                .layers
+                .into_iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    super::init::orthogonal(l, if i < last { hidden_gain } else { out_gain })
+                })
+                .collect(),
+        }
+    }
+
     /// `[B, in]` to `[B, out]`.
     pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
         let last = self.layers.len().saturating_sub(1);

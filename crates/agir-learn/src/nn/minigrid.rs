@@ -18,6 +18,9 @@ pub struct MinigridConvConfig {
     pub view: usize,
     /// Channels of every convolution (32 in the papers).
     pub filters: usize,
+    /// Channels of the last convolution when they differ from `filters` (RIDE's state
+    /// embedding ends with 128).
+    pub last_filters: Option<usize>,
 }
 
 impl Default for MinigridConvConfig {
@@ -26,6 +29,7 @@ impl Default for MinigridConvConfig {
             channels: 3,
             view: 7,
             filters: 32,
+            last_filters: None,
         }
     }
 }
@@ -43,19 +47,23 @@ impl MinigridConvConfig {
     /// The number of features the torso outputs.
     pub fn output_dim(&self) -> usize {
         let s = self.output_side();
-        self.filters * s * s
+        self.last_filters.unwrap_or(self.filters) * s * s
     }
 
     /// A freshly initialised torso.
     pub fn init(&self, device: &Device) -> MinigridConv {
-        let conv = |from: usize| {
-            Conv2dConfig::new([from, self.filters], [3, 3])
+        let conv = |from: usize, to: usize| {
+            Conv2dConfig::new([from, to], [3, 3])
                 .with_stride([2, 2])
                 .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
                 .init(device)
         };
         MinigridConv {
-            convs: vec![conv(self.channels), conv(self.filters), conv(self.filters)],
+            convs: vec![
+                conv(self.channels, self.filters),
+                conv(self.filters, self.filters),
+                conv(self.filters, self.last_filters.unwrap_or(self.filters)),
+            ],
         }
     }
 }

@@ -6,6 +6,7 @@ mod attention;
 mod encoder;
 pub mod fused;
 mod heads;
+pub mod init;
 mod minigrid;
 mod policy;
 mod recurrent;
