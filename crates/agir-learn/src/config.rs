@@ -12,6 +12,23 @@ pub fn width_gib(width: usize) -> f64 {
     10.0 * w * w * 4.0 * 4.0 / f64::from(1u32 << 30)
 }
 
+/// The most transitions one learner batch may hold (IMPALA's `unroll_length x batch_size`,
+/// PPO's `num_steps x num_envs`): the papers' are 3,200 and 2,048; 2^20 with a 1024-wide
+/// network already keeps several GiB of activations for the backward pass.
+pub const MAX_BATCH_TRANSITIONS: usize = 1 << 20;
+
+/// The check of a learner batch of `steps x envs` transitions (`what` names the two fields),
+/// with its overflow-free product.
+pub fn batch_fits(steps: usize, envs: usize, what: &str) -> Result<(), String> {
+    match steps.checked_mul(envs) {
+        Some(n) if n <= MAX_BATCH_TRANSITIONS => Ok(()),
+        _ => Err(format!(
+            "{what} = {steps} x {envs} transitions per learner batch is above the limit of \
+             {MAX_BATCH_TRANSITIONS} (the papers': 3,200): make one of them smaller"
+        )),
+    }
+}
+
 /// The problems found in a config, in the order they were checked.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Problems(Vec<String>);
@@ -37,6 +54,17 @@ impl Problems {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_batch_too_large_to_hold_is_refused_without_overflow() {
+        assert_eq!(batch_fits(100, 32, "x"), Ok(()));
+        let e = batch_fits(100_000, 100_000, "unroll_length x batch_size").unwrap_err();
+        assert!(
+            e.contains("unroll_length x batch_size = 100000 x 100000"),
+            "{e}"
+        );
+        assert!(batch_fits(usize::MAX, 2, "x").is_err());
+    }
 
     #[test]
     fn every_problem_is_reported() {

@@ -90,8 +90,10 @@ enum Command {
         /// Run directory (default runs/PRESET-seedN).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Continue the run in --out from its last checkpoint (same config and seed): the
-        /// resumed run follows the trajectory of an uninterrupted one.
+        /// Continue the run in --out from its last checkpoint (same config and seed). A
+        /// resumed DQN, DQN-F or HIGhER run follows the trajectory of an uninterrupted one;
+        /// an IMPALA run restarts its environments' episodes and recurrent states (its
+        /// networks, optimiser, counts and random streams carry on); PPO runs cannot resume.
         #[arg(long)]
         resume: bool,
     },

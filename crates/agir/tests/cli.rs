@@ -161,6 +161,29 @@ fn envs_lists_every_id_and_unknown_ids_get_suggestions() {
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
+    // A seed range past u64::MAX, or no level at all, is refused rather than cut short.
+    for (args, needle) in [
+        (
+            vec!["--seed", "18446744073709551615", "--count", "3"],
+            "at most 18446744073709551613",
+        ),
+        (vec!["--count", "0"], "at least 1"),
+    ] {
+        let o = agir(&[&["layout", "MiniGrid-Empty-5x5-v0"][..], &args[..]].concat());
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    let o = agir(&[
+        "layout",
+        "MiniGrid-Empty-5x5-v0",
+        "--seed",
+        "18446744073709551614",
+        "--count",
+        "2",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 2);
 }
 
 #[test]
@@ -903,6 +926,34 @@ fn speech_mfcc_names_a_bad_file() {
         err.contains("not-audio.wav") && err.contains("RIFF"),
         "{err}"
     );
+}
+
+#[test]
+fn repro_refuses_sets_of_what_it_sets_for_each_run() {
+    for (exp, set, needle) in [
+        ("dowham", "seed=3", "use --seeds instead"),
+        (
+            "dowham",
+            "env=\"MiniGrid-Empty-5x5-v0\"",
+            "use --env instead",
+        ),
+        ("higher", "method=\"her\"", "use --methods instead"),
+    ] {
+        let out = tmp(&format!("repro-owned-{exp}"));
+        let o = agir(&[
+            "repro",
+            exp,
+            "--scale",
+            "smoke",
+            "--set",
+            set,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success(), "{exp} {set}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{exp} {set}: {err}");
+    }
 }
 
 #[test]

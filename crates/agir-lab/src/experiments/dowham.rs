@@ -122,6 +122,16 @@ impl Dowham {
         if !METHODS.iter().any(|p| p.0 == method) {
             return Err(LabError::Config(format!("no preset for method `{method}`")));
         }
+        super::refuse_owned_sets(
+            &self.sets,
+            &[
+                ("seed", "--seeds"),
+                ("env", "--env"),
+                ("rewardless", "--rewardless"),
+                ("total_frames", "--frames"),
+                ("intrinsic.method", "--methods"),
+            ],
+        )?;
         let preset = format!("impala-{method}");
         let frames = match (self.frames, self.scale.as_str()) {
             (Some(0), _) => return Err(LabError::Config("--frames must be at least 1".into())),

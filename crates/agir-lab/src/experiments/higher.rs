@@ -65,6 +65,15 @@ pub fn method_key(spec: &str) -> String {
 
 impl Higher {
     fn config(&self, spec: &str, seed: u64) -> Result<HigherConfig, LabError> {
+        super::refuse_owned_sets(
+            &self.sets,
+            &[
+                ("seed", "--seeds"),
+                ("method", "--methods"),
+                ("total_frames", "--frames"),
+                ("generator.switch_on", "--methods higher:K"),
+            ],
+        )?;
         let (method, switch_on) = parse_method(spec)?;
         let base = presets::shipped_at(PRESET, Some(&self.scale), &[])?;
         let mut cfg = from_preset(&base)?;

@@ -267,6 +267,11 @@ impl HigherGenerator {
         // Table 4.2: (size, truth, generated) for the first unseen samples of the first seed.
         let mut examples: Vec<(usize, String, String)> = Vec::new();
         for &seed in &seeds {
+            eprintln!(
+                "[higher-generator] seed {seed}: collecting {largest} pairs with the scripted agent, \
+                 {} seen and {} unseen test pairs...",
+                self.test_pairs, self.test_pairs
+            );
             let train = collect(Split::Train, largest, seed, 0)?;
             let seen = collect(Split::Train, self.test_pairs, seed, 1)?;
             let unseen = collect(Split::Test, self.test_pairs, seed, 2)?;

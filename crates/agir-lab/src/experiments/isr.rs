@@ -411,7 +411,18 @@ impl Isr {
                 "[isr] generating the synthetic corpus into {}",
                 dir.display()
             );
-            agir_speech::synth::generate_corpus(&dir, &spec, |_, _| {}).map_err(|e| {
+            let start = std::time::Instant::now();
+            let mut last = start;
+            let progress = |done: usize, total: usize| {
+                if last.elapsed().as_secs_f64() > 10.0 || done == total {
+                    last = std::time::Instant::now();
+                    eprintln!(
+                        "[isr] corpus: speakers {done}/{total} | elapsed {:.0}s",
+                        start.elapsed().as_secs_f64()
+                    );
+                }
+            };
+            agir_speech::synth::generate_corpus(&dir, &spec, progress).map_err(|e| {
                 LabError::Run(format!(
                     "{e} (give --corpus DIR to use an existing TIMIT-layout corpus instead)"
                 ))
@@ -428,6 +439,12 @@ impl Isr {
         let corpus_dir = self.corpus_dir()?;
         let corpus =
             agir_speech::Corpus::open(&corpus_dir).map_err(|e| LabError::Run(e.to_string()))?;
+        eprintln!(
+            "[isr] embedding {} speakers with {} (cached in {} after the first time)",
+            corpus.speakers.len(),
+            self.encoder.name(),
+            self.out.join("embeddings").display()
+        );
         let (embedded, cached) = agir_speech::embed_corpus_cached(
             &corpus,
             &self.scale.encoder(&self.encoder),

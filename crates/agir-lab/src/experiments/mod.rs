@@ -153,3 +153,18 @@ pub fn seeds(n: u64) -> Result<Vec<u64>, LabError> {
     }
     Ok((0..n).collect())
 }
+
+/// Refuses `--set` values for keys the experiment sets itself for every run (`owned`: each key
+/// with the option that sets it), which would otherwise silently override every run's seed,
+/// environment or method.
+pub fn refuse_owned_sets(sets: &[String], owned: &[(&str, &str)]) -> Result<(), LabError> {
+    for set in sets {
+        let key = set.split('=').next().unwrap_or_default().trim();
+        if let Some((_, option)) = owned.iter().find(|(k, _)| *k == key) {
+            return Err(LabError::Config(format!(
+                "--set {set}: the experiment sets `{key}` for each of its runs; use {option} instead"
+            )));
+        }
+    }
+    Ok(())
+}

@@ -450,8 +450,19 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
         pairs: generator.as_ref().map_or(0, LearntGenerator::pairs),
         ..TrainOutcome::default()
     };
+    let eval_start = std::time::Instant::now();
+    opts.progress.stage(&format!(
+        "higher {} seed {}: greedy evaluation on training and held-out objects, {} episodes each...",
+        cfg.method, cfg.seed, cfg.eval_episodes
+    ));
     out.eval_train = evaluate(&mut agent, train_eval, cfg, 1)?;
     out.eval_test = evaluate(&mut agent, test_eval, cfg, 2)?;
+    opts.progress.stage(&format!(
+        "higher {} seed {}: evaluated in {:.1} s",
+        cfg.method,
+        cfg.seed,
+        eval_start.elapsed().as_secs_f64()
+    ));
     if let Some(d) = opts.run_dir {
         let json = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
         crate::atomic::write_atomic_at(d.join(OUTCOME), json.as_bytes())?;

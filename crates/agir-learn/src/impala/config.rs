@@ -131,6 +131,9 @@ impl Default for ImpalaConfig {
     }
 }
 
+/// The most actor threads a run may ask for.
+pub const MAX_ACTORS: usize = 1024;
+
 impl ImpalaConfig {
     /// Reads and validates a TOML config.
     pub fn from_toml(text: &str) -> Result<ImpalaConfig, String> {
@@ -157,6 +160,21 @@ impl ImpalaConfig {
             "unroll_length must be > 0 (IMPALA: 100)",
         )?;
         check(self.batch_size > 0, "batch_size must be > 0 (IMPALA: 32)")?;
+        if let Err(e) = crate::config::batch_fits(
+            self.unroll_length,
+            self.batch_size,
+            "unroll_length x batch_size",
+        ) {
+            check(false, &e)?;
+        }
+        check(
+            self.actors <= MAX_ACTORS,
+            &format!(
+                "actors = {} is above the limit of {MAX_ACTORS} (each actor is a thread; the \
+                 papers' 40 on a 40-core machine, 1 or 2 here)",
+                self.actors
+            ),
+        )?;
         let actors = self.actors.max(1);
         if self.envs_per_actor == 0 {
             check(

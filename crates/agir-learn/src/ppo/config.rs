@@ -108,6 +108,11 @@ impl PpoConfig {
             self.num_envs > 0 && self.num_steps > 0,
             "num_envs and num_steps must be > 0",
         )?;
+        if let Err(e) =
+            crate::config::batch_fits(self.num_steps, self.num_envs, "num_steps x num_envs")
+        {
+            check(false, &e)?;
+        }
         check(
             self.num_minibatches > 0 && self.num_envs.is_multiple_of(self.num_minibatches),
             "num_minibatches must divide num_envs (minibatches hold whole unrolls)",

@@ -19,6 +19,10 @@ pub struct ReplayConfig {
     pub n_step: NStep,
 }
 
+/// The largest replay buffer a config may ask for, in GiB: far above the papers' (a million
+/// 7x7x4 frames is 0.2 GiB), below what a typo asks (`buffer_size=4000000000`).
+pub const MAX_REPLAY_GIB: f64 = 32.0;
+
 impl ReplayConfig {
     /// Checks every field: `frame_len >= 1`, `frame_stack >= 1`, `capacity >= frame_stack + 1`
     /// (a full stack and the next frame must fit), a valid [`NStep`].
@@ -36,6 +40,17 @@ impl ReplayConfig {
             return Err(ReplayError::CapacityTooSmall {
                 capacity: self.capacity,
                 frame_stack: self.frame_stack,
+            });
+        }
+        // Per frame: its bytes, the step index, action and reward (4 bytes each) and flags.
+        let bytes = self.capacity as f64 * (self.frame_len as f64 + 13.0);
+        let gib = bytes / f64::from(1u32 << 30);
+        if gib > MAX_REPLAY_GIB {
+            return Err(ReplayError::TooLarge {
+                capacity: self.capacity,
+                frame_len: self.frame_len,
+                gib,
+                limit: MAX_REPLAY_GIB,
             });
         }
         self.n_step.validate()
@@ -58,6 +73,23 @@ mod tests {
             frame_stack: 3,
             n_step: NStep::one_step(0.99),
         }
+    }
+
+    #[test]
+    fn a_buffer_that_cannot_fit_is_refused_with_its_size() {
+        let huge = ReplayConfig {
+            capacity: 4_000_000_000,
+            frame_len: 147,
+            ..config()
+        };
+        let e = huge.validate().unwrap_err().to_string();
+        assert!(e.contains("596.0 GiB") && e.contains("buffer_size"), "{e}");
+        let papers = ReplayConfig {
+            capacity: 1_000_000,
+            frame_len: 196,
+            ..config()
+        };
+        assert_eq!(papers.validate(), Ok(()));
     }
 
     #[test]

@@ -19,6 +19,21 @@ pub enum ReplayError {
         /// The number of frames in an observation.
         frame_stack: usize,
     },
+    /// The buffer would not fit in memory (a typo such as an extra zero in `buffer_size`).
+    #[error(
+        "a replay of {capacity} frames of {frame_len} bytes needs about {gib:.1} GiB, above the \
+         limit of {limit} GiB: give a smaller buffer_size"
+    )]
+    TooLarge {
+        /// The capacity asked for, in frames.
+        capacity: usize,
+        /// Bytes of one frame.
+        frame_len: usize,
+        /// The estimate, in GiB.
+        gib: f64,
+        /// The limit, in GiB ([`super::MAX_REPLAY_GIB`]).
+        limit: f64,
+    },
     /// Frames of zero bytes.
     #[error("frame_len is 0: give the number of bytes of one frame (the observation of one step)")]
     ZeroFrameLen,

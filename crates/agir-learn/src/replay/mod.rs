@@ -42,7 +42,7 @@ pub mod sum_tree;
 mod uniform;
 
 pub use batch::Batch;
-pub use config::ReplayConfig;
+pub use config::{ReplayConfig, MAX_REPLAY_GIB};
 pub use error::ReplayError;
 pub use n_step::{n_step_return, NStep};
 pub use prioritized::{importance_weight, PrioritizedReplay, PriorityConfig};

@@ -51,7 +51,12 @@ fn label(e: &Exploration) -> String {
 /// other directory for the run directories below it (an `agir repro dowham` output).
 /// The files that make a directory a run or an experiment: an analysis written there would
 /// replace a run's own `exploration.json`, or mix figures with an experiment's.
-const RUN_FILES: [&str; 3] = ["config.toml", "metrics.csv", "summary.json"];
+const RUN_FILES: [&str; 4] = [
+    "config.toml",
+    "metrics.csv",
+    "summary.json",
+    agir_lab::run_dir::LOCK_FILE,
+];
 
 /// Refuses an `--out` that is a run or experiment directory.
 fn refuse_run_dir(out: &Path) -> Result<()> {

@@ -8,13 +8,12 @@ use anyhow::Result;
 
 /// The trace files named on the command line, folders expanded to their `*.json.gz` / `*.json`
 /// files (sorted).
-fn expand(paths: &[PathBuf]) -> Vec<PathBuf> {
+fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
             let mut files: Vec<PathBuf> = std::fs::read_dir(p)
-                .into_iter()
-                .flatten()
+                .map_err(|e| anyhow::anyhow!("cannot read the folder {}: {e}", p.display()))?
                 .flatten()
                 .map(|e| e.path())
                 .filter(|f| {
@@ -28,7 +27,7 @@ fn expand(paths: &[PathBuf]) -> Vec<PathBuf> {
             out.push(p.clone());
         }
     }
-    out
+    Ok(out)
 }
 
 fn report(name: &str, trace: Result<Trace, TraceError>) -> bool {
@@ -66,7 +65,7 @@ pub fn minigrid(paths: &[PathBuf]) -> Result<ExitCode> {
             tally(report(name, parse(bytes, name)));
         }
     } else {
-        let files = expand(paths);
+        let files = expand(paths)?;
         if files.is_empty() {
             anyhow::bail!("no trace files found in {paths:?}: give *.json.gz trace files or folders holding them");
         }
@@ -93,9 +92,14 @@ fn expand_textworld(paths: &[PathBuf]) -> Vec<Result<PathBuf, String>> {
     for p in paths {
         let n = p.to_string_lossy().to_string();
         if p.is_dir() {
-            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
-                .into_iter()
-                .flatten()
+            let entries = match std::fs::read_dir(p) {
+                Ok(entries) => entries,
+                Err(e) => {
+                    out.push(Err(format!("ERROR {n}: cannot read the folder: {e}")));
+                    continue;
+                }
+            };
+            let mut files: Vec<PathBuf> = entries
                 .flatten()
                 .map(|e| e.path())
                 .filter(|f| f.to_string_lossy().ends_with(".game.json"))

@@ -57,6 +57,9 @@ pub fn train_cmd(
 
 /// `agir eval RUN [--episodes N]`: episodes with the run's checkpoint.
 pub fn eval_cmd(run: &Path, episodes: u64) -> Result<ExitCode> {
+    if episodes == 0 {
+        anyhow::bail!("--episodes must be at least 1");
+    }
     eprintln!("evaluating {}: {episodes} episodes...", run.display());
     print_report(&algorithms::eval(run, episodes)?);
     Ok(ExitCode::SUCCESS)
