@@ -251,14 +251,16 @@ pub fn train(
             ]
         }
         RunConfig::Ppo(c) => {
-            if resume {
-                return Err(LabError::RunDir(
-                    "--resume: PPO runs keep no checkpoint yet; start a new run (another --out)"
-                        .into(),
-                ));
-            }
-            run_dir::prepare(dir, &c.to_toml(), false, same, "")?;
-            let o = envs::train_ppo(c, Some(dir), progress)?;
+            let start = run_dir::prepare(dir, &c.to_toml(), resume, same, "loop.json")?;
+            let o = envs::train_ppo(
+                c,
+                agir_learn::ppo::RunOptions {
+                    run_dir: Some(dir),
+                    progress,
+                    resume: start == run_dir::Start::Resume,
+                    stop_at: None,
+                },
+            )?;
             let recent = &o.episodes[o.episodes.len().saturating_sub(100)..];
             vec![
                 ("frames", o.frames as f64),
@@ -439,15 +441,14 @@ pub fn eval(dir: &Path, episodes: u64) -> Result<Report, LabError> {
         Algorithm::Dqn | Algorithm::Higher => dir.join("q.safetensors"),
         _ => checkpoint.join("loop.json"),
     };
-    // PPO saves its policy when training ends; IMPALA at every checkpoint.
+    // IMPALA and PPO save their policy at every checkpoint; DQN and HIGhER when training ends.
     if !saved.exists() {
         return Err(LabError::RunDir(format!(
             "{} has no trained network to evaluate{}",
             dir.display(),
             match cfg.algorithm() {
-                Algorithm::Ppo => " yet: PPO writes it when training ends",
                 Algorithm::Dqn => " yet: DQN writes it when training ends",
-                Algorithm::Impala => " yet: train it until its first checkpoint",
+                Algorithm::Impala | Algorithm::Ppo => " yet: train it until its first checkpoint",
                 Algorithm::Higher => " yet: HIGhER writes it when training ends",
             }
         )));

@@ -2,7 +2,6 @@
 //! training entry points that put them together with the algorithms of `agir-learn` (which
 //! reach environments only through `agir-core`'s contract).
 
-use std::path::Path;
 use std::sync::Arc;
 
 use agir_core::seed::splitmix64;
@@ -12,7 +11,6 @@ use agir_learn::dqn::{DqnConfig, ObsLayout, TokenBytes};
 use agir_learn::impala::{ImpalaConfig, RunOptions, TrainOutcome};
 use agir_learn::intrinsic::{Amigo, IntrinsicConfig, IntrinsicReward, SharedTeacher};
 use agir_learn::ppo::{PpoConfig, PpoOutcome};
-use agir_learn::progress::ProgressMode;
 use agir_text::TextEnv;
 
 use crate::error::LabError;
@@ -91,9 +89,9 @@ fn rounding(learner: &str, unit: &str, batch: u64, total: u64) -> Option<String>
 /// Trains PPO on the config's environment (its rewardless version if `rewardless`).
 pub fn train_ppo(
     cfg: &PpoConfig,
-    run_dir: Option<&Path>,
-    progress: ProgressMode,
+    opts: agir_learn::ppo::RunOptions<'_>,
 ) -> Result<PpoOutcome, LabError> {
+    let progress = opts.progress;
     cfg.validate().map_err(LabError::Config)?;
     grid_env(&cfg.env)?;
     let unit = format!("rollouts of {} x {}", cfg.num_envs, cfg.num_steps);
@@ -102,11 +100,9 @@ pub fn train_ppo(
     }
     let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
     let r = if cfg.rewardless {
-        agir_learn::ppo::train_on(cfg, run_dir, progress, |i| {
-            make_env(i).map(GridEnv::rewardless)
-        })
+        agir_learn::ppo::train_on(cfg, opts, |i| make_env(i).map(GridEnv::rewardless))
     } else {
-        agir_learn::ppo::train_on(cfg, run_dir, progress, make_env)
+        agir_learn::ppo::train_on(cfg, opts, make_env)
     };
     r.map_err(LabError::Run)
 }

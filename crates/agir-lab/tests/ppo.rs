@@ -5,7 +5,7 @@ use agir_grid::envs::{make, GridEnv};
 use agir_lab::envs::train_ppo as train;
 use agir_learn::impala::NetworkConfig;
 use agir_learn::intrinsic::FullState;
-use agir_learn::ppo::{train_on, PpoConfig};
+use agir_learn::ppo::{train_on, PpoConfig, RunOptions};
 use agir_learn::progress::ProgressMode;
 
 /// Runs in this file take turns: the backend's thread pool is shared by the tests of one binary,
@@ -14,6 +14,13 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn hidden() -> RunOptions<'static> {
+    RunOptions {
+        progress: ProgressMode::Hidden,
+        ..RunOptions::default()
+    }
 }
 
 fn small(frames: u64) -> PpoConfig {
@@ -74,7 +81,7 @@ impl FullState for Masked {
 fn learns_empty_5x5() {
     let _serial = serial();
     let t = std::time::Instant::now();
-    let out = train(&small(30_000), None, ProgressMode::Hidden).unwrap();
+    let out = train(&small(30_000), hidden()).unwrap();
     let r = out.recent_return(100);
     eprintln!(
         "PPO Empty-5x5: {} frames in {:.1}s ({:.0} SPS): return {r:.3}",
@@ -89,7 +96,7 @@ fn learns_empty_5x5() {
 #[test]
 fn masked_actions_are_never_taken_and_the_task_is_still_learnt() {
     let _serial = serial();
-    let out = train_on(&small(20_000), None, ProgressMode::Hidden, |_| {
+    let out = train_on(&small(20_000), hidden(), |_| {
         make("MiniGrid-Empty-5x5-v0")
             .map(Masked)
             .map_err(|e| e.to_string())
@@ -102,8 +109,64 @@ fn masked_actions_are_never_taken_and_the_task_is_still_learnt() {
 #[test]
 fn the_same_seed_gives_the_same_run() {
     let _serial = serial();
-    let a = train(&small(1_024), None, ProgressMode::Hidden).unwrap();
-    let b = train(&small(1_024), None, ProgressMode::Hidden).unwrap();
+    let a = train(&small(1_024), hidden()).unwrap();
+    let b = train(&small(1_024), hidden()).unwrap();
     assert_eq!(a.last, b.last);
     assert_eq!(a.actions_taken, b.actions_taken);
+}
+
+#[test]
+fn a_resumed_run_follows_the_uninterrupted_trajectory() {
+    let _serial = serial();
+    let root = std::env::temp_dir().join(format!("agir-ppo-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (a, b) = (root.join("a"), root.join("b"));
+    // DoorKey-5x5: episodes longer than a rollout, so the checkpoint falls inside episodes
+    // that the resumed run must replay; the LSTM state and the counts carry over.
+    let cfg = PpoConfig {
+        env: "MiniGrid-DoorKey-5x5-v0".into(),
+        checkpoint_every: 2048,
+        log_every: 512,
+        intrinsic: agir_learn::intrinsic::IntrinsicConfig::Dowham(Default::default()),
+        ..small(6_144)
+    };
+    let opts = |dir| RunOptions {
+        run_dir: Some(dir),
+        ..hidden()
+    };
+    let full = train(&cfg, opts(&a)).unwrap();
+    let part = train(
+        &cfg,
+        RunOptions {
+            stop_at: Some(2048),
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert_eq!(part.frames, 2048);
+    let resumed = train(
+        &cfg,
+        RunOptions {
+            resume: true,
+            ..opts(&b)
+        },
+    )
+    .unwrap();
+    assert_eq!(resumed.frames, full.frames);
+    assert_eq!(resumed.last, full.last, "the same last update");
+    assert_eq!(resumed.episodes, full.episodes, "the same episodes");
+    // The metrics file has each row once, with the same values (SPS aside).
+    let rows = |d: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f.remove(4);
+                f.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(rows(&b), rows(&a));
+    let _ = std::fs::remove_dir_all(&root);
 }

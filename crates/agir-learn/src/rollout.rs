@@ -20,7 +20,7 @@ use crate::nn::{CoreState, PolicyNet};
 
 /// T steps of one environment, as the learner consumes them. Time index `t` in `0..T` for
 /// steps, `0..=T` for observations.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Unroll {
     /// Steps T.
     pub len: usize,
@@ -95,6 +95,33 @@ pub struct EpisodeStats {
     pub task_solved: bool,
 }
 
+/// An [`Actor`]'s state in a checkpoint ([`Actor::snapshot`], [`Actor::restore`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActorState {
+    /// Each environment's next episode index.
+    pub episodes: Vec<u64>,
+    /// Each environment's actions since its last reset.
+    pub since_reset: Vec<Vec<u32>>,
+    /// Whether each environment's next step begins an episode.
+    pub reset: Vec<bool>,
+    /// The recurrent hidden states, `[n, H]` row-major (empty without a core).
+    pub h: Vec<f32>,
+    /// The recurrent cell states, as `h`.
+    pub c: Vec<f32>,
+    /// Each environment's episodic counts.
+    pub counts: Vec<EpisodicCounts>,
+    /// Each environment's running episode.
+    pub running: Vec<EpisodeStats>,
+    /// The action-sampling stream.
+    pub rng: Xoshiro256PlusPlus,
+    /// Cell visits not yet taken by [`Actor::take_tally`].
+    pub visits: Visits,
+    /// Action uses not yet taken.
+    pub uses: Vec<u64>,
+    /// Effective action uses not yet taken.
+    pub effective_uses: Vec<u64>,
+}
+
 /// A vector of environments with their recurrent states, episodic counts and random stream.
 pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
     envs: Vec<E>,
@@ -105,6 +132,8 @@ pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
     obs_len: usize,
     obs: Vec<u8>,
     reset: Vec<bool>,
+    /// The actions of each environment's current episode, to rebuild it on resume.
+    since_reset: Vec<Vec<u32>>,
     state: CoreState,
     counts: Vec<EpisodicCounts>,
     running: Vec<EpisodeStats>,
@@ -139,6 +168,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
             obs_len,
             obs: vec![0; n * obs_len],
             reset: vec![true; n],
+            since_reset: vec![Vec::new(); n],
             state: None,
             counts: vec![EpisodicCounts::default(); n],
             running: vec![EpisodeStats::default(); n],
@@ -187,6 +217,99 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         self.counts[i].reset(self.envs[i].state_key());
         self.running[i] = EpisodeStats::default();
         self.reset[i] = true;
+        self.since_reset[i].clear();
+    }
+
+    /// What the actor needs to continue exactly where it is: each environment's episode (its
+    /// index and the actions taken since its reset, which replay it, as every environment is
+    /// deterministic given its seed and actions), the recurrent states, the episodic counts,
+    /// the running episode statistics, the sampling stream and the tallies not yet taken.
+    pub fn snapshot(&self) -> ActorState {
+        let (h, c) = match &self.state {
+            Some(s) => (to_vec(s.h.clone()), to_vec(s.c.clone())),
+            None => (Vec::new(), Vec::new()),
+        };
+        let mut visits: Visits = self.visits.iter().map(|(&k, &v)| (k, v)).collect();
+        visits.sort_unstable();
+        ActorState {
+            episodes: self.episodes.clone(),
+            since_reset: self.since_reset.clone(),
+            reset: self.reset.clone(),
+            h,
+            c,
+            counts: self.counts.clone(),
+            running: self.running.clone(),
+            rng: self.rng.clone(),
+            visits,
+            uses: self.uses.clone(),
+            effective_uses: self.effective_uses.clone(),
+        }
+    }
+
+    /// Puts the actor back in the state `snapshot` recorded (an actor built over the same
+    /// environments, ids and seed): each environment is reset to its episode and its actions
+    /// replayed. An environment whose replay fails or differs in number is an error.
+    pub fn restore(&mut self, snapshot: &ActorState) -> Result<(), String> {
+        let n = self.envs.len();
+        let lens = [
+            snapshot.episodes.len(),
+            snapshot.since_reset.len(),
+            snapshot.reset.len(),
+            snapshot.counts.len(),
+            snapshot.running.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(format!(
+                "the checkpoint's actor holds {lens:?} environments, this run has {n}: resume \
+                 with the same config"
+            ));
+        }
+        if snapshot.h.len() != snapshot.c.len() || !snapshot.h.len().is_multiple_of(n.max(1)) {
+            return Err("the checkpoint's recurrent states are damaged".into());
+        }
+        let len = self.obs_len;
+        for i in 0..n {
+            let episode = snapshot.episodes[i]
+                .checked_sub(1)
+                .ok_or("the checkpoint's actor has an environment that never started")?;
+            let seed = episode_seed(self.seed, self.ids[i], episode);
+            let obs = &mut self.obs[i * len..][..len];
+            self.envs[i].reset(seed, obs);
+            for (k, a) in snapshot.since_reset[i].iter().enumerate() {
+                let step = self.envs[i]
+                    .step(a, obs)
+                    .map_err(|e| format!("replaying environment {i}'s episode: {e}"))?;
+                if step.done() {
+                    return Err(format!(
+                        "replaying environment {i}'s episode: it ended at step {} of {}",
+                        k + 1,
+                        snapshot.since_reset[i].len()
+                    ));
+                }
+            }
+        }
+        self.episodes = snapshot.episodes.clone();
+        self.since_reset = snapshot.since_reset.clone();
+        self.reset = snapshot.reset.clone();
+        self.counts = snapshot.counts.clone();
+        self.running = snapshot.running.clone();
+        self.rng = snapshot.rng.clone();
+        self.visits = snapshot.visits.iter().copied().collect();
+        self.uses = snapshot.uses.clone();
+        self.effective_uses = snapshot.effective_uses.clone();
+        self.state = if snapshot.h.is_empty() {
+            None
+        } else {
+            let hs = snapshot.h.len() / n;
+            let t = |v: &[f32]| {
+                Tensor::<2>::from_data(TensorData::new(v.to_vec(), [n, hs]), &self.device)
+            };
+            Some(LstmState {
+                h: t(&snapshot.h),
+                c: t(&snapshot.c),
+            })
+        };
+        Ok(())
     }
 
     /// Plays `t` steps in every environment with `net` (a copy without autodiff) and returns
@@ -262,6 +385,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
                 let key = self.envs[i].state_key();
                 u.next_obs.extend_from_slice(&self.obs[i * len..][..len]);
                 u.actions.push(a);
+                self.since_reset[i].push(a);
                 u.behaviour_log_prob.push(logp);
                 u.rewards.push(step.reward as f32);
                 u.done.push(step.done());
@@ -418,5 +542,42 @@ mod tests {
             (f64::from(hits[1]) / 4000.0 - 0.75).abs() < 0.03,
             "{hits:?}"
         );
+    }
+
+    #[test]
+    fn a_restored_actor_plays_on_exactly_as_the_original() {
+        use crate::nn::{seeded, NetworkConfig};
+        use burn::module::Module;
+        let make = |n: usize| {
+            (0..n)
+                .map(|_| agir_grid::envs::make("MiniGrid-DoorKey-5x5-v0").unwrap())
+                .collect::<Vec<_>>()
+        };
+        let cfg = NetworkConfig {
+            width: 16,
+            ..NetworkConfig::default()
+        };
+        let net = seeded(4, |d| cfg.init(7, 7, d)).valid();
+        let mut original = Actor::new(make(3), 0, 0, 11, 0);
+        // Long enough that some episodes end (DoorKey-5x5 times out at 250 steps).
+        let (_, before) = original.unroll(&net, 0, 300).unwrap();
+        assert!(!before.is_empty());
+        let snapshot = original.snapshot();
+        let json = serde_json::to_string(&snapshot).unwrap();
+        let snapshot: ActorState = serde_json::from_str(&json).unwrap();
+        assert_eq!(snapshot, original.snapshot());
+        let mut restored = Actor::new(make(3), 0, 0, 11, 0);
+        restored.restore(&snapshot).unwrap();
+        let (a, ea) = original.unroll(&net, 1, 40).unwrap();
+        let (b, eb) = restored.unroll(&net, 1, 40).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(ea, eb);
+        assert_eq!(original.take_tally().visits, restored.take_tally().visits);
+        // Another number of environments is refused, not silently mixed.
+        let mut other = Actor::new(make(2), 0, 0, 11, 0);
+        assert!(other
+            .restore(&snapshot)
+            .unwrap_err()
+            .contains("same config"));
     }
 }

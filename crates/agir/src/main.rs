@@ -91,9 +91,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Continue the run in --out from its last checkpoint (same config and seed). A
-        /// resumed DQN, DQN-F or HIGhER run follows the trajectory of an uninterrupted one;
-        /// an IMPALA run restarts its environments' episodes and recurrent states (its
-        /// networks, optimiser, counts and random streams carry on); PPO runs cannot resume.
+        /// resumed DQN, DQN-F, HIGhER or PPO run follows the trajectory of an uninterrupted
+        /// one; an IMPALA run restarts its environments' episodes and recurrent states (its
+        /// networks, optimiser, counts and random streams carry on).
         #[arg(long)]
         resume: bool,
     },

@@ -290,7 +290,7 @@ impl IntrinsicConfig {
 
 /// The episodic state count `N^tau(s)` of one episode (thesis eq. 3.4; RIDE's `1/sqrt(N_ep)`):
 /// visits of each full state since the episode began, the first state included.
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodicCounts {
     counts: HashMap<u64, u32>,
 }

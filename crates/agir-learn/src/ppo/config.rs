@@ -53,6 +53,8 @@ pub struct PpoConfig {
     pub intrinsic: IntrinsicConfig,
     /// Write a metrics row every this many frames.
     pub log_every: u64,
+    /// Write a checkpoint every this many frames (and at the end).
+    pub checkpoint_every: u64,
 }
 
 impl Default for PpoConfig {
@@ -79,6 +81,7 @@ impl Default for PpoConfig {
             network: NetworkConfig::default(),
             intrinsic: IntrinsicConfig::None,
             log_every: 10_000,
+            checkpoint_every: 100_000,
         }
     }
 }
@@ -104,6 +107,7 @@ impl PpoConfig {
             Ok(())
         };
         check(self.total_frames > 0, "total_frames must be > 0")?;
+        check(self.checkpoint_every > 0, "checkpoint_every must be > 0")?;
         check(
             self.num_envs > 0 && self.num_steps > 0,
             "num_envs and num_steps must be > 0",

@@ -9,4 +9,4 @@ mod config;
 mod train;
 
 pub use config::PpoConfig;
-pub use train::{load_policy, train_on, PpoOutcome, PpoStats, COLUMNS, POLICY_FILE};
+pub use train::{load_policy, train_on, PpoOutcome, PpoStats, RunOptions, COLUMNS, POLICY_FILE};

@@ -1,6 +1,12 @@
 //! A PPO run, top to bottom (CleanRL's layout): environments and actor, network and optimiser,
 //! then per rollout: act, score the intrinsic reward, GAE, and `update_epochs` passes of
 //! minibatches through the clipped losses. Single-threaded, so the same seed gives the same run.
+//!
+//! Resuming: a checkpoint (every `checkpoint_every` frames and at the end) holds the policy,
+//! the optimiser, the intrinsic reward's state, the actor (each environment's episode, replayed
+//! from its seed and actions; recurrent states; episodic counts; sampling stream), the
+//! minibatch stream, the finished episodes and the counters, so a resumed run continues the
+//! uninterrupted run's trajectory exactly (`agir-lab/tests/ppo.rs`).
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -23,7 +29,9 @@ use crate::nn::{cpu, seeded, to_vec, PolicyNet};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
 use crate::progress::{Progress, ProgressMode};
 use crate::returns::gae;
-use crate::rollout::{mask_bias, score_intrinsic, stack_states, Actor, EpisodeStats, Unroll};
+use crate::rollout::{
+    mask_bias, score_intrinsic, stack_states, Actor, ActorState, EpisodeStats, Unroll,
+};
 
 /// The metric columns of a PPO run, in file order.
 pub const COLUMNS: [&str; 13] = [
@@ -93,11 +101,42 @@ impl PpoOutcome {
     }
 }
 
+/// How a PPO run is driven, besides its config.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunOptions<'a> {
+    /// Where metrics and checkpoints go (none: nothing is written).
+    pub run_dir: Option<&'a Path>,
+    /// How progress is shown.
+    pub progress: ProgressMode,
+    /// Continue from `run_dir/checkpoint` if there is one.
+    pub resume: bool,
+    /// Stop right after the first checkpoint written at or after this frame (to test resume).
+    pub stop_at: Option<u64>,
+}
+
+/// The loop's own state in a checkpoint (`loop.json`, beside the tensors).
+#[derive(Serialize, Deserialize)]
+struct LoopState {
+    /// Updates done.
+    update: u64,
+    frames: u64,
+    next_log: u64,
+    next_checkpoint: u64,
+    recent: Vec<EpisodeStats>,
+    last: PpoStats,
+    rng: Xoshiro256PlusPlus,
+    actor: ActorState,
+}
+
+/// The optimiser's file in a PPO run's `checkpoint/`.
+const OPTIM_FILE: &str = "policy_optim.bin";
+/// Every finished episode, in a PPO run's `checkpoint/`.
+const EPISODES_FILE: &str = "episodes.json.gz";
+
 /// Trains on environments built by `make_env(index)`.
 pub fn train_on<E, F>(
     cfg: &PpoConfig,
-    run_dir: Option<&Path>,
-    progress: ProgressMode,
+    opts: RunOptions<'_>,
     make_env: F,
 ) -> Result<PpoOutcome, String>
 where
@@ -129,25 +168,60 @@ where
         .build(actions_n, view, splitmix64(cfg.seed ^ 0x1A7))
         .map_err(|e| e.to_string())?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix64(cfg.seed ^ 0x9905));
+    let run_dir = opts.run_dir;
+    let checkpoint = run_dir.map(|d| d.join("checkpoint"));
+    let mut out = PpoOutcome::default();
+    let mut recent: VecDeque<EpisodeStats> = VecDeque::new();
+    let mut next_log = cfg.log_every;
+    let mut next_checkpoint = cfg.checkpoint_every;
+    let mut first_update = 0;
+    let mut resumed = false;
+    if let (Some(c), true) = (&checkpoint, opts.resume) {
+        if c.join("loop.json").exists() {
+            crate::checkpoint::verify_dir(c)?;
+            let st: LoopState = crate::checkpoint::read_json(&c.join("loop.json"))?;
+            net = net
+                .try_load_file(c.join(POLICY_FILE))
+                .map_err(|e| format!("cannot load {}: {e:?}", c.join(POLICY_FILE).display()))?;
+            optim = optim
+                .load(c.join(OPTIM_FILE))
+                .map_err(|e| format!("cannot load {}: {e:?}", c.join(OPTIM_FILE).display()))?;
+            if let Some(m) = intrinsic.as_mut() {
+                m.load(c)?;
+            }
+            actor.restore(&st.actor)?;
+            out.episodes = crate::checkpoint::read_json_gz(&c.join(EPISODES_FILE))?;
+            out.frames = st.frames;
+            out.last = st.last;
+            recent = st.recent.into();
+            rng = st.rng;
+            next_log = st.next_log;
+            next_checkpoint = st.next_checkpoint;
+            first_update = st.update;
+            resumed = true;
+        }
+    }
     let mut metrics = match run_dir {
+        Some(d) if resumed => {
+            Some(MetricsWriter::resume(d, &COLUMNS, out.frames).map_err(|e| e.to_string())?)
+        }
         Some(d) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
         None => None,
     };
     let mut bar = Progress::with_mode(
         format!("ppo {} seed {}", cfg.intrinsic.name(), cfg.seed),
         cfg.total_frames,
-        progress,
+        opts.progress,
     );
+    bar.update(out.frames);
     let d = cpu(true);
     let (b, t) = (cfg.num_envs, cfg.num_steps);
     let mb = b / cfg.num_minibatches;
     let updates = cfg.total_frames.div_ceil(cfg.rollout_frames());
-    let mut out = PpoOutcome::default();
-    let mut recent: VecDeque<EpisodeStats> = VecDeque::new();
-    let mut next_log = cfg.log_every;
     let start = Instant::now();
+    let start_frames = out.frames;
 
-    for update in 0..updates {
+    for update in first_update..updates {
         let lr = if cfg.anneal_lr {
             cfg.lr * (1.0 - update as f64 / updates as f64)
         } else {
@@ -311,7 +385,8 @@ where
             next_log = (out.frames / cfg.log_every + 1) * cfg.log_every;
             if let Some(m) = metrics.as_mut() {
                 let success = recent.iter().filter(|e| e.success).count() as f64 / k;
-                let sps = out.frames as f64 / start.elapsed().as_secs_f64().max(1e-9);
+                let sps =
+                    (out.frames - start_frames) as f64 / start.elapsed().as_secs_f64().max(1e-9);
                 m.row(out.frames)
                     .set("frames", out.frames as f64)
                     .set("charts/episodic_return", ret)
@@ -329,20 +404,43 @@ where
                     .map_err(|e| e.to_string())?;
             }
         }
+        let last = update + 1 == updates;
+        let stopping = opts.stop_at.is_some_and(|f| out.frames >= f);
+        if let Some(c) = &checkpoint {
+            if out.frames >= next_checkpoint || last || stopping {
+                next_checkpoint = (out.frames / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+                let st = LoopState {
+                    update: update + 1,
+                    frames: out.frames,
+                    next_log,
+                    next_checkpoint,
+                    recent: recent.iter().copied().collect(),
+                    last: out.last,
+                    rng: rng.clone(),
+                    actor: actor.snapshot(),
+                };
+                crate::checkpoint::write_dir_atomic(c, &st, |tmp| {
+                    std::fs::create_dir_all(tmp)
+                        .map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+                    net.valid()
+                        .save_file(tmp.join(POLICY_FILE))
+                        .map_err(|e| format!("cannot save the policy: {e:?}"))?;
+                    optim
+                        .save(tmp.join(OPTIM_FILE))
+                        .map_err(|e| format!("cannot save the optimiser: {e:?}"))?;
+                    if let Some(m) = &intrinsic {
+                        m.save(tmp)?;
+                    }
+                    crate::checkpoint::write_json_gz(&tmp.join(EPISODES_FILE), &out.episodes)
+                })?;
+                if stopping && !last {
+                    break;
+                }
+            }
+        }
     }
     bar.finish();
-    out.sps = out.frames as f64 / start.elapsed().as_secs_f64().max(1e-9);
-    if let Some(d) = run_dir {
-        // The trained policy, for `agir eval` (PPO runs do not resume yet).
-        let state = serde_json::json!({ "frames": out.frames });
-        crate::checkpoint::write_dir_atomic(&d.join("checkpoint"), &state, |tmp| {
-            std::fs::create_dir_all(tmp)
-                .map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
-            net.valid()
-                .save_file(tmp.join(POLICY_FILE))
-                .map_err(|e| format!("cannot save the policy: {e:?}"))
-        })?;
-    }
+    out.sps = (out.frames - start_frames) as f64 / start.elapsed().as_secs_f64().max(1e-9);
     Ok(out)
 }
 
