@@ -287,6 +287,63 @@ fn a_stopped_run_resumes_from_its_checkpoint() {
 }
 
 #[test]
+fn a_resumed_run_follows_the_uninterrupted_one_in_turn_and_on_actor_threads() {
+    let _serial = serial();
+    let root = std::env::temp_dir().join(format!("agir-impala-exact-{}", std::process::id()));
+    for (actors, envs_per_actor, lag) in [(0, 8, 1), (1, 8, 1), (2, 4, 2)] {
+        let _ = std::fs::remove_dir_all(&root);
+        let (a, b) = (root.join("a"), root.join("b"));
+        let opts = |dir, resume| RunOptions {
+            run_dir: Some(dir),
+            resume,
+            progress: ProgressMode::Hidden,
+        };
+        // DoorKey-5x5: episodes outlast a checkpoint interval, so the resumed actors replay
+        // episodes under way; DoWhaM's counts and the LSTM states carry over.
+        let cfg = ImpalaConfig {
+            actors,
+            envs_per_actor,
+            policy_lag: lag,
+            intrinsic: IntrinsicConfig::Dowham(DowhamConfig::default()),
+            checkpoint_every: 800,
+            log_every: 160,
+            lr_decay_frames: 100_000,
+            ..small("MiniGrid-DoorKey-5x5-v0", 2_400)
+        };
+        train(&cfg, opts(&a, false)).unwrap();
+        let part = ImpalaConfig {
+            total_frames: 800,
+            ..cfg.clone()
+        };
+        train(&part, opts(&b, false)).unwrap();
+        let resumed = train(&cfg, opts(&b, true)).unwrap();
+        assert_eq!(resumed.frames, 2_400);
+        // Every logged row equal, wall-clock speed aside.
+        let rows = |d: &std::path::Path| -> Vec<String> {
+            let text = std::fs::read_to_string(d.join("metrics.csv")).unwrap();
+            let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+            let sps = header.iter().position(|h| *h == "charts/SPS").unwrap();
+            text.lines()
+                .map(|l| {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    f.remove(sps);
+                    f.join(",")
+                })
+                .collect()
+        };
+        assert_eq!(rows(&b), rows(&a), "actors {actors}, lag {lag}");
+        let explored = |d| agir_learn::impala::Exploration::read(d).unwrap();
+        let (ea, eb) = (explored(&a), explored(&b));
+        assert_eq!(
+            (ea.episodes, ea.visits.clone(), ea.action_uses.clone()),
+            (eb.episodes, eb.visits.clone(), eb.action_uses.clone()),
+            "actors {actors}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
 fn every_intrinsic_reward_plugs_in() {
     let _serial = serial();
     for intrinsic in [

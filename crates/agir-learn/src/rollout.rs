@@ -20,7 +20,7 @@ use crate::nn::{CoreState, PolicyNet};
 
 /// T steps of one environment, as the learner consumes them. Time index `t` in `0..T` for
 /// steps, `0..=T` for observations.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Unroll {
     /// Steps T.
     pub len: usize,
@@ -67,7 +67,7 @@ pub type Visits = Vec<((u32, u32), u64)>;
 /// What an actor saw since it was last asked ([`Actor::take_tally`]): the agent cells it
 /// visited and, per action, how often it was taken (`U(a)`) and how often it changed the state
 /// (`I(a)`), whatever the intrinsic reward (thesis Fig. 3.9 compares them across methods).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Tally {
     /// Agent cells `s_{t+1}` with their visits, sorted.
     pub visits: Visits,

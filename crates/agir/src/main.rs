@@ -90,10 +90,9 @@ enum Command {
         /// Run directory (default runs/PRESET-seedN).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Continue the run in --out from its last checkpoint (same config and seed). A
-        /// resumed DQN, DQN-F, HIGhER or PPO run follows the trajectory of an uninterrupted
-        /// one; an IMPALA run restarts its environments' episodes and recurrent states (its
-        /// networks, optimiser, counts and random streams carry on).
+        /// Continue the run in --out from its last checkpoint (same config and seed): the
+        /// resumed run follows the trajectory of an uninterrupted one (an AMIGo run restarts
+        /// its episodes: its teacher's goals cannot be replayed).
         #[arg(long)]
         resume: bool,
     },

@@ -8,10 +8,14 @@
 //! on the seed and the number of actors, never on thread timing. The lag is corrected by V-trace
 //! and logged as `charts/policy_lag`. `actors = 0` runs one actor in turn with the learner.
 //!
-//! Resuming: a checkpoint holds the network, optimiser, intrinsic-reward state (counts, models)
-//! and the frame counters. Environments restart fresh episodes on resume, numbered from the
-//! frame count (above every episode index used before, since an episode takes at least one
-//! frame), and recurrent states start from zero.
+//! Resuming: a checkpoint holds the network, optimiser, intrinsic-reward state (counts, models),
+//! the frame counters and every actor ([`ActorState`]: each environment's episode, replayed from
+//! its seed and actions, recurrent states, episodic counts, sampling stream) with the unrolls it
+//! had played ahead of the learner (the policy lag's), taken at the point where it waits for the
+//! learner's next policy; so a resumed run continues the uninterrupted run exactly. AMIGo's
+//! environments draw goals from a teacher that a replay cannot reproduce: an AMIGo run, or one
+//! resumed from a checkpoint without actors, restarts fresh episodes numbered from the frame
+//! count, with zero recurrent states.
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -29,7 +33,7 @@ use crate::intrinsic::IntrinsicReward;
 use crate::metrics::MetricsWriter;
 use crate::nn::PolicyNet;
 use crate::progress::{Progress, ProgressMode};
-use crate::rollout::{Actor, EpisodeStats, Tally, Unroll, Visits};
+use crate::rollout::{Actor, ActorState, EpisodeStats, Tally, Unroll, Visits};
 
 /// The metric columns of an IMPALA run, in file order. The keys IMPALA shares with PPO
 /// (`charts/episodic_return`, `losses/policy_loss`, `losses/value_loss`, `losses/entropy`,
@@ -246,12 +250,18 @@ where
     }
     let checkpoint = opts.run_dir.map(|d| d.join("checkpoint"));
     let mut state = LoopState::default();
+    // The actors as the checkpoint left them (none: fresh episodes).
+    let mut saved_actors: Option<SavedActors> = None;
+    let exact = !matches!(cfg.intrinsic, crate::intrinsic::IntrinsicConfig::Amigo(_));
     if let (Some(c), true) = (&checkpoint, opts.resume) {
         if c.join("loop.json").exists() {
             crate::checkpoint::verify_dir(c)?;
             learner.load(c)?;
             state = crate::checkpoint::read_json(&c.join("loop.json"))?;
             state.resumes += 1;
+            if exact && c.join(ACTORS_FILE).exists() {
+                saved_actors = Some(crate::checkpoint::read_json_gz(&c.join(ACTORS_FILE))?);
+            }
         }
     }
     if let Some(d) = opts.run_dir {
@@ -272,6 +282,11 @@ where
     )
     .starting_at(learner.frames());
 
+    let resumed_actors = saved_actors.is_some();
+    let mut pending = saved_actors
+        .as_mut()
+        .map(|s| std::mem::take(&mut s.pending))
+        .unwrap_or_default();
     // Actors: environments numbered globally so episode seeds never repeat across actors.
     let first_episode = learner.frames();
     let per = cfg.actor_envs();
@@ -279,39 +294,78 @@ where
         let envs = (0..per)
             .map(|i| make_env((k * per + i) as u64))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Actor::new(
+        let mut actor = Actor::new(
             envs,
             (k * per) as u64,
             first_episode,
             cfg.seed,
             ((state.resumes as u64) << 32) | k as u64,
-        ))
+        );
+        if let Some(saved) = &saved_actors {
+            let snapshot = saved.actors.get(k).ok_or_else(|| {
+                format!(
+                    "the checkpoint holds {} actors, the config asks for {}: resume with the \
+                     same config",
+                    saved.actors.len(),
+                    cfg.actors.max(1)
+                )
+            })?;
+            actor.restore(snapshot)?;
+        }
+        Ok(actor)
     };
     let mut source = if cfg.actors == 0 {
-        Source::InTurn(Box::new(build_actor(0)?), VecDeque::new())
+        let ahead = pending.pop().unwrap_or_default();
+        let ahead = ahead.into_iter().flat_map(|b| b.unrolls).collect();
+        Source::InTurn(Box::new(build_actor(0)?), ahead)
     } else {
         let first = Arc::new(learner.policy());
         let mut links = Vec::new();
-        for k in 0..cfg.actors {
+        pending.resize(cfg.actors, Vec::new());
+        for (k, ahead) in pending.into_iter().enumerate() {
             let mut actor = build_actor(k)?;
-            let (params_tx, params_rx) = channel::<(Arc<PolicyNet>, u64)>();
+            let (params_tx, params_rx) = channel::<ToActor>();
+            // Room for the lag's batches and a snapshot.
             let (unrolls_tx, unrolls_rx) =
-                sync_channel::<ActorMessage>(cfg.policy_lag as usize + 1);
+                sync_channel::<ActorMessage>(cfg.policy_lag as usize + 2);
             let (mut net, mut version) = (first.clone(), learner.steps());
             let (lag, t) = (cfg.policy_lag, cfg.unroll_length);
+            // A restored actor has played batches up to `steps - 1 + lag` and waits for the
+            // policy after step `steps`.
+            let first_batch = if resumed_actors {
+                learner.steps() + lag
+            } else {
+                0
+            };
             let handle = std::thread::spawn(move || {
-                for batch in 0u64.. {
+                for batch in first_batch.. {
                     // Batch k plays the parameters after step k - lag: the first lag + 1
-                    // batches the starting ones, then one new policy per batch.
+                    // batches the starting ones, then one new policy per batch. While it
+                    // waits, the actor answers snapshot requests (for checkpoints).
                     if batch > lag {
-                        match params_rx.recv() {
-                            Ok((n, v)) => (net, version) = (n, v),
-                            Err(_) => break,
+                        loop {
+                            match params_rx.recv() {
+                                Ok(ToActor::Policy(n, v)) => {
+                                    (net, version) = (n, v);
+                                    break;
+                                }
+                                Ok(ToActor::Snapshot) => {
+                                    let reply = Ok(ActorReply::Snapshot(actor.snapshot()));
+                                    if unrolls_tx.send(reply).is_err() {
+                                        return;
+                                    }
+                                }
+                                Err(_) => return,
+                            }
                         }
                     }
-                    let r = actor
-                        .unroll(&net, version, t)
-                        .map(|(u, e)| (u, e, actor.take_tally()));
+                    let r = actor.unroll(&net, version, t).map(|(u, e)| {
+                        ActorReply::Batch(SavedBatch {
+                            unrolls: u,
+                            episodes: e,
+                            tally: actor.take_tally(),
+                        })
+                    });
                     let failed = r.is_err();
                     if unrolls_tx.send(r).is_err() || failed {
                         break;
@@ -321,11 +375,16 @@ where
             links.push(ActorLink {
                 params: params_tx,
                 unrolls: unrolls_rx,
+                ahead: ahead.into(),
                 handle,
             });
         }
         Source::Threads(links)
     };
+    if resumed_actors {
+        // The restored actors wait for the policy after the checkpoint's step.
+        source.publish(&learner);
+    }
 
     let start = Instant::now();
     let start_frames = learner.frames();
@@ -380,7 +439,6 @@ where
                 ],
                 learner.frames(),
             )?;
-            source.publish(&learner);
             out.profile.learner_seconds += clock.elapsed().as_secs_f64();
             lag_sum += f64::from(stats.policy_lag);
             out.last = stats;
@@ -445,12 +503,20 @@ where
                             ..explored.clone()
                         },
                     };
-                    write_checkpoint(&learner, &st, c)?;
+                    // Before the new policy goes out, so that every actor is taken at the
+                    // same point of its schedule.
+                    let actors = if exact {
+                        Some(source.snapshot()?)
+                    } else {
+                        None
+                    };
+                    write_checkpoint(&learner, &st, actors.as_ref(), c)?;
                     if let Some(d) = opts.run_dir {
                         write_json(&d.join("exploration.json"), &st.exploration)?;
                     }
                 }
             }
+            source.publish(&learner);
         }
         Ok(())
     })();
@@ -485,16 +551,54 @@ struct LoopState {
     exploration: Exploration,
 }
 
+/// The checkpoint's file of the actors' states and the batches they had played ahead.
+const ACTORS_FILE: &str = "actors.json.gz";
+
+/// One actor's share of a learner batch: its unrolls, the episodes that ended while it played
+/// them and its tally.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct SavedBatch {
+    unrolls: Vec<Unroll>,
+    episodes: Vec<EpisodeStats>,
+    tally: Tally,
+}
+
+/// The actors in a checkpoint: each one's state, and the batches it had played that the
+/// learner had not taken yet (the in-turn actor's leftover unrolls as one batch).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct SavedActors {
+    actors: Vec<ActorState>,
+    pending: Vec<Vec<SavedBatch>>,
+}
+
+/// What the learner sends an actor thread.
+enum ToActor {
+    /// A new policy, with its version (learner steps taken).
+    Policy(Arc<PolicyNet>, u64),
+    /// Send your state (answered while waiting for the next policy).
+    Snapshot,
+}
+
+/// What an actor thread sends the learner.
+enum ActorReply {
+    /// Its share of the next learner batch.
+    Batch(SavedBatch),
+    /// Its state, as asked.
+    Snapshot(ActorState),
+}
+
 /// One actor thread and its two channels.
 struct ActorLink {
-    /// Every new policy, in order, with its version (learner steps taken).
-    params: Sender<(Arc<PolicyNet>, u64)>,
-    /// The actor's unrolls, one message per learner batch.
+    /// Every new policy, in order, and snapshot requests.
+    params: Sender<ToActor>,
+    /// The actor's unrolls, one message per learner batch, and its snapshots.
     unrolls: Receiver<ActorMessage>,
+    /// Batches received but not yet used (read while taking a snapshot, or restored).
+    ahead: VecDeque<SavedBatch>,
     handle: std::thread::JoinHandle<()>,
 }
 
-type ActorMessage = Result<(Vec<Unroll>, Vec<EpisodeStats>, Tally), String>;
+type ActorMessage = Result<ActorReply, String>;
 
 /// A learner batch with the episodes that ended while it was played and the actors' tallies.
 type Batch = (Vec<Unroll>, Vec<EpisodeStats>, Vec<Tally>);
@@ -527,16 +631,65 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
             }
             Source::Threads(links) => {
                 let mut batch = Vec::with_capacity(b);
-                for link in links.iter() {
-                    let (u, e, v) = link
-                        .unrolls
-                        .recv()
-                        .map_err(|_| "an actor thread stopped".to_string())??;
-                    batch.extend(u);
-                    episodes.extend(e);
-                    visits.push(v);
+                for link in links.iter_mut() {
+                    let part = match link.ahead.pop_front() {
+                        Some(part) => part,
+                        None => match link
+                            .unrolls
+                            .recv()
+                            .map_err(|_| "an actor thread stopped".to_string())??
+                        {
+                            ActorReply::Batch(part) => part,
+                            ActorReply::Snapshot(_) => {
+                                return Err("an actor sent a snapshot nobody asked for".into())
+                            }
+                        },
+                    };
+                    batch.extend(part.unrolls);
+                    episodes.extend(part.episodes);
+                    visits.push(part.tally);
                 }
                 Ok((batch, episodes, visits))
+            }
+        }
+    }
+
+    /// Every actor's state and the batches it played ahead, taken before the learner's next
+    /// policy goes out: each actor thread answers when it waits for that policy, after the
+    /// batches the lag lets it play.
+    fn snapshot(&mut self) -> Result<SavedActors, String> {
+        match self {
+            Source::InTurn(actor, pending) => Ok(SavedActors {
+                actors: vec![actor.snapshot()],
+                pending: vec![vec![SavedBatch {
+                    unrolls: pending.iter().cloned().collect(),
+                    ..SavedBatch::default()
+                }]],
+            }),
+            Source::Threads(links) => {
+                let mut saved = SavedActors::default();
+                for link in links.iter() {
+                    link.params
+                        .send(ToActor::Snapshot)
+                        .map_err(|_| "an actor thread stopped".to_string())?;
+                }
+                for link in links.iter_mut() {
+                    loop {
+                        match link
+                            .unrolls
+                            .recv()
+                            .map_err(|_| "an actor thread stopped".to_string())??
+                        {
+                            ActorReply::Batch(part) => link.ahead.push_back(part),
+                            ActorReply::Snapshot(state) => {
+                                saved.actors.push(state);
+                                break;
+                            }
+                        }
+                    }
+                    saved.pending.push(link.ahead.iter().cloned().collect());
+                }
+                Ok(saved)
             }
         }
     }
@@ -546,7 +699,9 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
             let net = Arc::new(learner.policy());
             for link in links {
                 // A stopped actor says why through its unroll channel.
-                let _ = link.params.send((net.clone(), learner.steps()));
+                let _ = link
+                    .params
+                    .send(ToActor::Policy(net.clone(), learner.steps()));
             }
         }
     }
@@ -564,6 +719,17 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
 }
 
 /// Writes a checkpoint atomically (see [`crate::checkpoint::write_dir_atomic`]).
-fn write_checkpoint(learner: &Learner, st: &LoopState, dir: &Path) -> Result<(), String> {
-    crate::checkpoint::write_dir_atomic(dir, st, |tmp| learner.save(tmp))
+fn write_checkpoint(
+    learner: &Learner,
+    st: &LoopState,
+    actors: Option<&SavedActors>,
+    dir: &Path,
+) -> Result<(), String> {
+    crate::checkpoint::write_dir_atomic(dir, st, |tmp| {
+        learner.save(tmp)?;
+        match actors {
+            Some(a) => crate::checkpoint::write_json_gz(&tmp.join(ACTORS_FILE), a),
+            None => Ok(()),
+        }
+    })
 }
