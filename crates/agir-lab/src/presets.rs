@@ -73,9 +73,24 @@ pub fn read(path: &Path) -> Result<(String, String), LabError> {
     let origin = path
         .exists()
         .then(|| path.parent().unwrap_or(Path::new(".")));
-    let table = resolve(&text, origin, 0)?;
+    let table = resolve(&text, origin, 0).map_err(|e| name_syntax_error(e, path))?;
     Ok((stem, to_text(&table)?))
 }
+
+/// A TOML syntax error of the preset file `file`, saying which file it is in.
+fn name_syntax_error(e: LabError, file: &Path) -> LabError {
+    match e {
+        LabError::Preset(m) if m.starts_with(SYNTAX) => LabError::Preset(format!(
+            "{} is not valid TOML:{}",
+            file.display(),
+            &m[SYNTAX.len()..]
+        )),
+        e => e,
+    }
+}
+
+/// How a TOML syntax error begins before [`name_syntax_error`] names the file.
+const SYNTAX: &str = "the config is not valid TOML:";
 
 fn to_text(table: &toml::Table) -> Result<String, LabError> {
     toml::to_string(table).map_err(|e| LabError::Preset(e.to_string()))
@@ -121,7 +136,11 @@ pub fn resolve(text: &str, origin: Option<&Path>, depth: usize) -> Result<toml::
             (p.text.to_string(), None)
         }
     };
-    let mut merged = resolve(&base_text, base_origin.as_deref(), depth + 1)?;
+    let shown = path
+        .filter(|p| p.exists())
+        .unwrap_or_else(|| PathBuf::from(format!("experiments/{name}")));
+    let mut merged = resolve(&base_text, base_origin.as_deref(), depth + 1)
+        .map_err(|e| name_syntax_error(e, &shown))?;
     merge(&mut merged, table);
     Ok(merged)
 }
@@ -219,25 +238,54 @@ pub fn locate(path: &Path, key: &str) -> Option<(String, usize)> {
     None
 }
 
-/// The error `e` of reading the preset at `path`, with the file and line of the key it names
-/// (serde's "unknown field `X`", "invalid type ... for key `X`") when one of the preset's files
-/// sets it.
-pub fn annotate(e: LabError, path: &Path) -> LabError {
+/// The error `e` of reading the preset at `path` with the `--set` overrides `sets`, pointed at
+/// where the key it names was written: the `--set` that gave it (the overrides come last), or
+/// the file and line of the preset (or base) that sets it. The key comes from serde's "unknown
+/// field `X`" / "for key `X`", or from the line of the resolved config the parser quotes (a
+/// value of the wrong type).
+pub fn annotate(e: LabError, path: &Path, sets: &[String]) -> LabError {
     let text = e.to_string();
-    let key = ["unknown field `", "for key `"].iter().find_map(|p| {
-        let start = text.find(p)? + p.len();
-        let end = text[start..].find('`')?;
-        Some(text[start..start + end].rsplit('.').next()?.to_string())
-    });
+    let key = ["unknown field `", "for key `"]
+        .iter()
+        .find_map(|p| {
+            let start = text.find(p)? + p.len();
+            let end = text[start..].find('`')?;
+            Some(text[start..start + end].rsplit('.').next()?.to_string())
+        })
+        .or_else(|| {
+            // The parser's excerpt: `9 | gamma = "x"`.
+            text.lines().find_map(|l| {
+                let (n, rest) = l.split_once(" | ")?;
+                n.trim().parse::<u32>().ok()?;
+                let (k, _) = rest.split_once('=')?;
+                let k = k.trim().trim_matches('"');
+                (!k.is_empty()).then(|| k.rsplit('.').next().unwrap_or(k).to_string())
+            })
+        });
+    let parser_excerpt = |l: &str| {
+        let t = l.trim_start();
+        t.starts_with('|')
+            || t.split_once(" |")
+                .is_some_and(|(n, _)| n.parse::<u32>().is_ok())
+    };
+    if let Some(k) = &key {
+        let from_set = sets.iter().rev().find(|s| {
+            let set_key = s.split('=').next().unwrap_or_default().trim();
+            set_key == k || set_key.rsplit('.').next() == Some(k.as_str())
+        });
+        if let Some(set) = from_set {
+            let rest: Vec<&str> = text
+                .lines()
+                .filter(|l| !parser_excerpt(l) && !l.contains("TOML parse error"))
+                .collect();
+            let what = text.split(':').next().unwrap_or_default();
+            return LabError::Preset(format!("{what}: --set {set}: {}", rest.join("\n").trim()));
+        }
+    }
     match key.and_then(|k| locate(path, &k).map(|at| (k, at))) {
         Some((k, (file, line))) => {
             // The parser's excerpt shows the resolved TOML, not the user's file: drop it.
-            let excerpt = |l: &str| {
-                let t = l.trim_start();
-                t.starts_with('|')
-                    || t.split_once(" |")
-                        .is_some_and(|(n, _)| n.parse::<u32>().is_ok())
-            };
+            let excerpt = parser_excerpt;
             let what: Vec<&str> = text.lines().filter(|l| !excerpt(l)).collect();
             let what = what
                 .join("\n")
@@ -398,6 +446,32 @@ mod layer_tests {
     }
 
     #[test]
+    fn wrong_types_sets_and_syntax_errors_are_pointed_at_where_they_were_written() {
+        let dir = std::env::temp_dir().join(format!("agir-types-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("mine.toml");
+        std::fs::write(&path, "extends = \"dqn-grid\"\ngamma = \"x\"\n").unwrap();
+        let (_, text) = read(&path).unwrap();
+        let e = crate::RunConfig::from_toml(&text).unwrap_err();
+        let e = annotate(e, &path, &[]).to_string();
+        assert!(e.contains("mine.toml line 2 (`gamma`)"), "{e}");
+        // A value given by --set is reported as that --set, not as a line of the file.
+        let (_, text) = read(&dir.join("none.toml").with_file_name("dqn-grid")).unwrap();
+        let sets = vec!["batch_sise=3".to_string()];
+        let e = crate::RunConfig::from_toml(&apply_sets(&text, &sets).unwrap()).unwrap_err();
+        let e = annotate(e, Path::new("dqn-grid"), &sets).to_string();
+        assert!(
+            e.contains("--set batch_sise=3") && !e.contains("line 1"),
+            "{e}"
+        );
+        // A syntax error names its file.
+        std::fs::write(&path, "extends = \"dqn-grid\"\ngamma = \n").unwrap();
+        let e = read(&path).unwrap_err().to_string();
+        assert!(e.contains("mine.toml is not valid TOML"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn a_typo_is_reported_at_its_own_file_and_line() {
         let dir = std::env::temp_dir().join(format!("agir-typo-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -409,7 +483,7 @@ mod layer_tests {
         .unwrap();
         let (_, text) = read(&path).unwrap();
         let e = crate::RunConfig::from_toml(&text).unwrap_err();
-        let e = annotate(e, &path).to_string();
+        let e = annotate(e, &path, &[]).to_string();
         assert!(
             e.contains("unrol_length") && e.contains("mine.toml line 3"),
             "{e}"

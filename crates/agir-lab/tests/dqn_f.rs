@@ -350,3 +350,28 @@ fn the_authors_schedules_copy_the_target_per_episode_and_decay_epsilon_exponenti
             .contains("eps_schedule.rate")
     );
 }
+
+#[test]
+fn a_diverging_run_stops_with_an_error_naming_the_loss_and_the_frame() {
+    let _serial = serial();
+    use agir_learn::dqn::RunOptions;
+    // A learning rate no network survives, unclipped: the Q-values overflow within steps.
+    let cfg = DqnConfig {
+        lr: 1e30,
+        grad_clip: 0.0,
+        ..smoke(None, 3000)
+    };
+    let err = train_with(
+        &cfg,
+        RunOptions {
+            progress: ProgressMode::Hidden,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("loss became") && err.contains("at frame") && err.contains("learning rate"),
+        "{err}"
+    );
+}

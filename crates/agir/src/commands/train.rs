@@ -43,7 +43,7 @@ pub fn train_cmd(
 ) -> Result<ExitCode> {
     let (stem, text) = presets::read(preset)?;
     let mut cfg = RunConfig::from_toml(&apply_sets(&text, sets)?)
-        .map_err(|e| presets::annotate(e, preset))?;
+        .map_err(|e| presets::annotate(e, preset, sets))?;
     if let Some(s) = seed {
         cfg.set_seed(s);
     }
