@@ -33,6 +33,7 @@ pub mod mfcc;
 pub mod resample;
 pub mod scoring;
 pub mod synth;
+pub mod tones;
 
 pub use audio::{read_audio, Audio, AudioFormat};
 pub use cmn::{sliding_cmn, CmnConfig};

@@ -4,8 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use agir_speech::audio::{read_audio, riff_bytes, sphere_bytes, Audio};
-use agir_speech::corpus::VOCABULARY;
+use agir_speech::audio::{read_audio, riff_bytes};
 use agir_speech::{embed_corpus, Corpus, EncoderConfig};
 
 fn tmp(name: &str) -> PathBuf {
@@ -16,41 +15,13 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A speaker folder with SA1, SA2 and one SX: a second of tone each, words 800 samples long.
 fn speaker(root: &Path, split: &str, id: &str, rate: u32, pitch: f64) -> PathBuf {
-    let dir = root.join(split).join("DR1").join(id);
-    std::fs::create_dir_all(&dir).unwrap();
-    let audio = Audio {
-        sample_rate: rate,
-        samples: (0..rate as usize)
-            .map(|i| {
-                let t = i as f64 / f64::from(rate);
-                ((t * pitch * std::f64::consts::TAU).sin() * 8000.0 + (t * 977.0).sin() * 500.0)
-                    as i16
-            })
-            .collect(),
-    };
-    let sa1: Vec<&str> = VOCABULARY[..11].to_vec();
-    let mut sa2: Vec<&str> = VOCABULARY[11..15].to_vec();
-    sa2.push("an");
-    sa2.extend(&VOCABULARY[15..]);
-    for (name, words) in [("SA1", sa1), ("SA2", sa2), ("SX1", vec!["hello"])] {
-        std::fs::write(dir.join(format!("{name}.WAV")), sphere_bytes(&audio, name)).unwrap();
-        let wrd: String = words
-            .iter()
-            .enumerate()
-            .map(|(i, w)| format!("{} {} {w}\n", 400 + i * 1200, 1200 + i * 1200))
-            .collect();
-        std::fs::write(dir.join(format!("{name}.WRD")), wrd).unwrap();
-    }
-    dir
+    agir_speech::tones::write_tone_speaker(root, split, id, rate, pitch).unwrap()
 }
 
 /// Twelve speakers (9 TRAIN, 3 TEST) at `rate`, speaker `i` at `pitch(i)` Hz.
 fn corpus(name: &str, rate: u32, pitch: impl Fn(usize) -> f64) -> PathBuf {
     let root = tmp(name);
-    for i in 0..12 {
-        let split = if i < 9 { "TRAIN" } else { "TEST" };
-        speaker(&root, split, &format!("MABC{i}"), rate, pitch(i));
-    }
+    agir_speech::tones::write_tone_corpus(&root, 9, 3, rate, pitch).unwrap();
     root
 }
 
