@@ -342,3 +342,39 @@ proptest! {
         }
     }
 }
+
+const TRACE: &str = include_str!("../conformance/textworld/g1.trace.jsonl");
+const PROBES: &[u8] = include_bytes!("../conformance/textworld/g1.probes.json.gz");
+
+proptest! {
+    #![proptest_config(config(512))]
+
+    /// The conformance readers of recorded traces and probe files: arbitrary bytes, the
+    /// shipped files cut anywhere, and a byte of them changed, are errors or traces, never a
+    /// panic.
+    #[test]
+    fn trace_and_probe_files_of_any_bytes_do_not_panic(
+        bytes in proptest::collection::vec(any::<u8>(), 0..512),
+        cut in any::<Index>(),
+        flip in any::<Index>(),
+        byte in any::<u8>(),
+    ) {
+        use agir_text::conformance::{parse_probes, parse_trace};
+        let _ = parse_trace(&String::from_utf8_lossy(&bytes), "fuzz.trace.jsonl");
+        let _ = parse_probes(&bytes, "fuzz.probes.json.gz");
+        let mut at = cut.index(TRACE.len());
+        while !TRACE.is_char_boundary(at) {
+            at -= 1;
+        }
+        let _ = parse_trace(&TRACE[..at], "cut.trace.jsonl");
+        let _ = parse_probes(&PROBES[..cut.index(PROBES.len())], "cut.probes.json.gz");
+        let mut trace = TRACE.as_bytes().to_vec();
+        let i = flip.index(trace.len());
+        trace[i] = byte;
+        let _ = parse_trace(&String::from_utf8_lossy(&trace), "flipped.trace.jsonl");
+        let mut probes = PROBES.to_vec();
+        let i = flip.index(probes.len());
+        probes[i] = byte;
+        let _ = parse_probes(&probes, "flipped.probes.json.gz");
+    }
+}

@@ -277,7 +277,11 @@ where
     };
     let mut bar = Progress::with_mode(
         format!("impala {} seed {}", cfg.intrinsic.name(), cfg.seed),
-        cfg.total_frames,
+        // Whole batches: the frames the run will train (total_frames rounded up).
+        {
+            let batch = (cfg.unroll_length * cfg.batch_size) as u64;
+            cfg.total_frames.div_ceil(batch) * batch
+        },
         opts.progress,
     )
     .starting_at(learner.frames());

@@ -387,10 +387,17 @@ pub fn train_enquirer(
                     critic_terms.push((v - g).powf_scalar(2.0));
                 }
                 let actor_loss = Tensor::cat(actor_terms, 0).mean();
+                let critic_loss = Tensor::cat(critic_terms, 0).mean();
+                crate::losses::check_finite_at(
+                    &[
+                        ("enquirer policy", to_vec(actor_loss.clone())[0]),
+                        ("enquirer critic", to_vec(critic_loss.clone())[0]),
+                    ],
+                    &format!("enquirer game {played}"),
+                )?;
                 let mut grads = GradientsParams::from_grads(actor_loss.backward(), &policy);
                 crate::optim::clip_global_norm(&policy, &mut grads, t.grad_clip);
                 policy = actor_optim.step(t.lr, policy, grads);
-                let critic_loss = Tensor::cat(critic_terms, 0).mean();
                 let mut grads = GradientsParams::from_grads(critic_loss.backward(), &critic);
                 crate::optim::clip_global_norm(&critic, &mut grads, t.grad_clip);
                 critic = critic_optim.step(t.lr, critic, grads);

@@ -263,6 +263,10 @@ pub fn train_guesser(
             .collect();
         let (g, w, y) = batch_tensors(train, &games, &device);
         let loss = net.loss(g, w, y, &mut dropout_rng);
+        crate::losses::check_finite_at(
+            &[("guesser", to_vec(loss.clone())[0])],
+            &format!("guesser step {step}"),
+        )?;
         let grads = GradientsParams::from_grads(loss.backward(), &net);
         net = optim.step(t.lr, net, grads);
         if step % t.eval_every.max(1) == 0 || step == t.max_steps {

@@ -210,7 +210,8 @@ where
     };
     let mut bar = Progress::with_mode(
         format!("ppo {} seed {}", cfg.intrinsic.name(), cfg.seed),
-        cfg.total_frames,
+        // Whole rollouts: the frames the run will train (total_frames rounded up).
+        cfg.total_frames.div_ceil(cfg.rollout_frames()) * cfg.rollout_frames(),
         opts.progress,
     );
     bar.update(out.frames);
