@@ -234,6 +234,7 @@ pub fn train(
                 run_dir: Some(dir),
                 progress,
                 resume: start == Start::Resume,
+                stop_at: None,
             };
             let o = envs::train_impala(c, opts)?;
             let recent = &o.episodes[o.episodes.len().saturating_sub(100)..];

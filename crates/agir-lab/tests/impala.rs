@@ -127,6 +127,7 @@ fn actor_threads_feed_the_learner_and_the_lag_is_logged() {
             run_dir: Some(&dir),
             progress: ProgressMode::Hidden,
             resume: false,
+            stop_at: None,
         },
     )
     .unwrap();
@@ -235,6 +236,7 @@ fn a_stopped_run_resumes_from_its_checkpoint() {
         run_dir: Some(&dir),
         resume: true,
         progress: ProgressMode::Hidden,
+        stop_at: None,
     };
     let cfg = ImpalaConfig {
         intrinsic: IntrinsicConfig::Dowham(DowhamConfig::default()),
@@ -297,6 +299,7 @@ fn a_resumed_run_follows_the_uninterrupted_one_in_turn_and_on_actor_threads() {
             run_dir: Some(dir),
             resume,
             progress: ProgressMode::Hidden,
+            stop_at: None,
         };
         // DoorKey-5x5: episodes outlast a checkpoint interval, so the resumed actors replay
         // episodes under way; DoWhaM's counts and the LSTM states carry over.
@@ -384,6 +387,7 @@ fn amigo_students_are_paid_for_teacher_goals_and_the_teacher_is_checkpointed() {
         run_dir: Some(&dir),
         resume: true,
         progress: ProgressMode::Hidden,
+        stop_at: None,
     };
     let out = train(&cfg, opts).unwrap();
     assert_eq!(out.frames, 3_200);

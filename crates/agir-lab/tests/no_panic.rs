@@ -102,6 +102,7 @@ fn impala_checkpoint() -> &'static (std::path::PathBuf, agir_learn::impala::Impa
             run_dir: Some(&dir),
             progress: agir_learn::progress::ProgressMode::Hidden,
             resume: false,
+            stop_at: None,
         };
         agir_lab::envs::train_impala(&cfg, opts).unwrap();
         (dir, cfg)
@@ -152,6 +153,7 @@ proptest! {
             run_dir: Some(&dir),
             progress: agir_learn::progress::ProgressMode::Hidden,
             resume: true,
+            stop_at: None,
         };
         let _ = agir_lab::envs::train_impala(cfg, opts);
     }

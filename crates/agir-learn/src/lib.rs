@@ -46,4 +46,5 @@ pub mod progress;
 pub mod replay;
 pub mod returns;
 pub mod rollout;
+pub mod run;
 pub mod tensorboard;

@@ -270,6 +270,7 @@ impl Experiment for Dowham {
             run_dir: Some(&run.dir),
             progress: ProgressMode::Plain,
             resume: true,
+            stop_at: None,
         };
         let o = crate::envs::train_impala(&run.config, opts)?;
         if o.episodes.is_empty() && o.sps == 0.0 {

@@ -99,18 +99,7 @@ fn mean(it: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// How a run is driven, besides its config.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RunOptions<'a> {
-    /// Where metrics and checkpoints go (none: nothing is written).
-    pub run_dir: Option<&'a Path>,
-    /// How progress is shown.
-    pub progress: ProgressMode,
-    /// Continue from `run_dir/checkpoint` if there is one.
-    pub resume: bool,
-    /// Stop right after the first checkpoint written at or after this frame (to test resume).
-    pub stop_at: Option<u64>,
-}
+pub use crate::run::RunOptions;
 
 /// The loop's own state in a checkpoint (the small JSON beside the tensors).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]

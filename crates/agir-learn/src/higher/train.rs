@@ -25,7 +25,7 @@ use super::relabel::{
 };
 use crate::dqn::LearnStats;
 use crate::metrics::MetricsWriter;
-use crate::progress::{Progress, ProgressMode};
+use crate::progress::Progress;
 
 /// The metric columns of a HIGhER run, in file order.
 pub const COLUMNS: [&str; 15] = [
@@ -122,18 +122,7 @@ impl TrainOutcome {
     }
 }
 
-/// How a run is driven besides its config.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RunOptions<'a> {
-    /// Where metrics, checkpoints and `outcome.json` go (none: nothing is written).
-    pub run_dir: Option<&'a Path>,
-    /// How progress is shown.
-    pub progress: ProgressMode,
-    /// Continue from `run_dir/checkpoint` if there is one.
-    pub resume: bool,
-    /// Stop right after the first checkpoint at or after this frame (to test resume).
-    pub stop_at: Option<u64>,
-}
+pub use crate::run::RunOptions;
 
 /// The loop's own state in a checkpoint.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]

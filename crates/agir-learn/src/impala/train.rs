@@ -32,7 +32,7 @@ use crate::checkpoint::write_json;
 use crate::intrinsic::IntrinsicReward;
 use crate::metrics::MetricsWriter;
 use crate::nn::PolicyNet;
-use crate::progress::{Progress, ProgressMode};
+use crate::progress::Progress;
 use crate::rollout::{Actor, ActorState, EpisodeStats, Tally, Unroll, Visits};
 
 /// The metric columns of an IMPALA run, in file order. The keys IMPALA shares with PPO
@@ -61,16 +61,7 @@ pub const COLUMNS: [&str; 17] = [
 /// Episodes in the sliding window of the logged returns.
 const WINDOW: usize = 100;
 
-/// How a run is driven, besides its config.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RunOptions<'a> {
-    /// Where metrics and checkpoints go (none: nothing is written).
-    pub run_dir: Option<&'a Path>,
-    /// How progress is shown.
-    pub progress: ProgressMode,
-    /// Continue from `run_dir/checkpoint` if there is one.
-    pub resume: bool,
-}
+pub use crate::run::RunOptions;
 
 /// One logged point of the training curve.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -492,8 +483,9 @@ where
                 }
             }
             let last = frames >= cfg.total_frames;
+            let stopping = opts.stop_at.is_some_and(|f| frames >= f);
             if let Some(c) = &checkpoint {
-                if frames >= next_checkpoint || last {
+                if frames >= next_checkpoint || last || stopping {
                     if let Some(k) = frames.checked_div(cfg.checkpoint_every) {
                         next_checkpoint = (k + 1) * cfg.checkpoint_every;
                     }
@@ -517,6 +509,9 @@ where
                     write_checkpoint(&learner, &st, actors.as_ref(), c)?;
                     if let Some(d) = opts.run_dir {
                         write_json(&d.join("exploration.json"), &st.exploration)?;
+                    }
+                    if stopping {
+                        break;
                     }
                 }
             }

@@ -27,7 +27,7 @@ use super::config::PpoConfig;
 use crate::metrics::MetricsWriter;
 use crate::nn::{cpu, seeded, to_vec, PolicyNet};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
-use crate::progress::{Progress, ProgressMode};
+use crate::progress::Progress;
 use crate::returns::gae;
 use crate::rollout::{
     mask_bias, score_intrinsic, stack_states, Actor, ActorState, EpisodeStats, Unroll,
@@ -101,18 +101,7 @@ impl PpoOutcome {
     }
 }
 
-/// How a PPO run is driven, besides its config.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct RunOptions<'a> {
-    /// Where metrics and checkpoints go (none: nothing is written).
-    pub run_dir: Option<&'a Path>,
-    /// How progress is shown.
-    pub progress: ProgressMode,
-    /// Continue from `run_dir/checkpoint` if there is one.
-    pub resume: bool,
-    /// Stop right after the first checkpoint written at or after this frame (to test resume).
-    pub stop_at: Option<u64>,
-}
+pub use crate::run::RunOptions;
 
 /// The loop's own state in a checkpoint (`loop.json`, beside the tensors).
 #[derive(Serialize, Deserialize)]
