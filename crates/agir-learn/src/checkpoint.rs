@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use burn::module::Module;
+use burn::optim::ModuleOptimizer;
 use burn_store::{ModuleSnapshot, SafetensorsStore};
 
 /// Saves a module's parameters to `path` (safetensors).
@@ -24,6 +25,44 @@ pub fn load_module<M: Module>(module: &mut M, path: &Path) -> Result<(), String>
         .load_from(&mut store)
         .map(|_| ())
         .map_err(|e| format!("cannot load {}: {e}", path.display()))
+}
+
+/// Saves a training module and its optimiser as `name.bpk` and `name_optim.bin` in `dir`.
+pub fn save_trained<M: Module>(
+    module: &M,
+    optim: &ModuleOptimizer,
+    dir: &std::path::Path,
+    name: &str,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    module
+        .clone()
+        .save_file(dir.join(format!("{name}.bpk")))
+        .map_err(|e| format!("cannot save {name}: {e:?}"))?;
+    optim
+        .save(dir.join(format!("{name}_optim.bin")))
+        .map_err(|e| format!("cannot save the {name} optimiser: {e:?}"))
+}
+
+/// Loads what [`save_trained`] wrote into `module` and `optim`.
+pub fn load_trained<M: Module>(
+    module: &mut M,
+    optim: &mut ModuleOptimizer,
+    dir: &std::path::Path,
+    name: &str,
+) -> Result<(), String> {
+    *module = module
+        .clone()
+        .try_load_file(dir.join(format!("{name}.bpk")))
+        .map_err(|e| format!("cannot load {name}: {e:?}"))?;
+    // A placeholder while the optimiser's state is read into the one given.
+    let placeholder =
+        crate::optim::OptimizerConfig::default().build(0.0, crate::optim::ClipMode::Global);
+    let old = std::mem::replace(optim, placeholder);
+    *optim = old
+        .load(dir.join(format!("{name}_optim.bin")))
+        .map_err(|e| format!("cannot load the {name} optimiser: {e:?}"))?;
+    Ok(())
 }
 
 /// Writes `value` as JSON to `path` atomically ([`crate::atomic::write_atomic`]).

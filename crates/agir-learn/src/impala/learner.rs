@@ -249,15 +249,7 @@ impl Learner {
 
     /// Saves the network, optimiser, intrinsic state and counters into `dir`.
     pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        self.net
-            .clone()
-            .save_file(dir.join("policy.bpk"))
-            .map_err(|e| format!("cannot save the policy: {e:?}"))?;
-        self.optim
-            .save(dir.join("policy_optim.bin"))
-            .map_err(|e| format!("cannot save the optimiser: {e:?}"))?;
+        crate::checkpoint::save_trained(&self.net, &self.optim, dir, "policy")?;
         if let Some(m) = &self.intrinsic {
             m.save(dir)?;
         }
@@ -267,20 +259,7 @@ impl Learner {
 
     /// Restores what [`Learner::save`] wrote, into a learner built with the same config.
     pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
-        self.net = self
-            .net
-            .clone()
-            .try_load_file(dir.join("policy.bpk"))
-            .map_err(|e| format!("cannot load the policy: {e:?}"))?;
-        let old = std::mem::replace(
-            &mut self.optim,
-            self.cfg
-                .optimizer
-                .build(0.0, crate::optim::ClipMode::Global),
-        );
-        self.optim = old
-            .load(dir.join("policy_optim.bin"))
-            .map_err(|e| format!("cannot load the optimiser: {e:?}"))?;
+        crate::checkpoint::load_trained(&mut self.net, &mut self.optim, dir, "policy")?;
         if let Some(m) = self.intrinsic.as_mut() {
             m.load(dir)?;
         }

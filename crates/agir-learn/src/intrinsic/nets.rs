@@ -70,9 +70,9 @@ pub(crate) fn step<M: Module>(
     lr: f64,
     grad_clip: f32,
 ) -> M {
-    let mut grads = GradientsParams::from_grads(loss.backward(), &module);
-    clip_global_norm(&module, &mut grads, grad_clip);
-    optim.step(lr, module, grads)
+    step_clipping_parts(optim, module, loss, lr, grad_clip, |m, grads, clip| {
+        clip_global_norm(m, grads, clip);
+    })
 }
 
 /// One gradient step on `module` whose parts (`parts(module)`, each a sub-module) are clipped
@@ -150,40 +150,7 @@ impl RunningStats {
     }
 }
 
-/// Saves a training module and its optimiser as `name.bpk` and `name_optim.bin` in `dir`.
-pub(crate) fn save_trained<M: Module>(
-    module: &M,
-    optim: &ModuleOptimizer,
-    dir: &std::path::Path,
-    name: &str,
-) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    module
-        .clone()
-        .save_file(dir.join(format!("{name}.bpk")))
-        .map_err(|e| format!("cannot save {name}: {e:?}"))?;
-    optim
-        .save(dir.join(format!("{name}_optim.bin")))
-        .map_err(|e| format!("cannot save the {name} optimiser: {e:?}"))
-}
-
-/// Loads what [`save_trained`] wrote into `module` and `optim`.
-pub(crate) fn load_trained<M: Module>(
-    module: &mut M,
-    optim: &mut ModuleOptimizer,
-    dir: &std::path::Path,
-    name: &str,
-) -> Result<(), String> {
-    *module = module
-        .clone()
-        .try_load_file(dir.join(format!("{name}.bpk")))
-        .map_err(|e| format!("cannot load {name}: {e:?}"))?;
-    let old = std::mem::replace(optim, optimizer());
-    *optim = old
-        .load(dir.join(format!("{name}_optim.bin")))
-        .map_err(|e| format!("cannot load the {name} optimiser: {e:?}"))?;
-    Ok(())
-}
+pub(crate) use crate::checkpoint::{load_trained, save_trained};
 
 #[cfg(test)]
 mod tests {

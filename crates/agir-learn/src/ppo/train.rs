@@ -117,8 +117,8 @@ struct LoopState {
     actor: ActorState,
 }
 
-/// The optimiser's file in a PPO run's `checkpoint/`.
-const OPTIM_FILE: &str = "policy_optim.bin";
+/// The policy's name in a PPO run's `checkpoint/` (`policy.bpk`, `policy_optim.bin`).
+const POLICY_NAME: &str = "policy";
 /// Every finished episode, in a PPO run's `checkpoint/`.
 const EPISODES_FILE: &str = "episodes.json.gz";
 
@@ -169,12 +169,7 @@ where
         if c.join("loop.json").exists() {
             crate::checkpoint::verify_dir(c)?;
             let st: LoopState = crate::checkpoint::read_json(&c.join("loop.json"))?;
-            net = net
-                .try_load_file(c.join(POLICY_FILE))
-                .map_err(|e| format!("cannot load {}: {e:?}", c.join(POLICY_FILE).display()))?;
-            optim = optim
-                .load(c.join(OPTIM_FILE))
-                .map_err(|e| format!("cannot load {}: {e:?}", c.join(OPTIM_FILE).display()))?;
+            crate::checkpoint::load_trained(&mut net, &mut optim, c, POLICY_NAME)?;
             if let Some(m) = intrinsic.as_mut() {
                 m.load(c)?;
             }
@@ -410,14 +405,7 @@ where
                     actor: actor.snapshot(),
                 };
                 crate::checkpoint::write_dir_atomic(c, &st, |tmp| {
-                    std::fs::create_dir_all(tmp)
-                        .map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
-                    net.valid()
-                        .save_file(tmp.join(POLICY_FILE))
-                        .map_err(|e| format!("cannot save the policy: {e:?}"))?;
-                    optim
-                        .save(tmp.join(OPTIM_FILE))
-                        .map_err(|e| format!("cannot save the optimiser: {e:?}"))?;
+                    crate::checkpoint::save_trained(&net, &optim, tmp, POLICY_NAME)?;
                     if let Some(m) = &intrinsic {
                         m.save(tmp)?;
                     }
