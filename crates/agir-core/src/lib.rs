@@ -40,4 +40,4 @@ pub use env::{Env, EnvExt, Step};
 pub use feedback::Feedback;
 pub use inspect::{Attributes, FullState, GoalOutcome, GoalTeacher, HindsightGoals, LevelView};
 pub use space::{Action, ActionSpace, DType, ObsPart, ObservationSpace, SpaceError};
-pub use vector::VecEnv;
+pub use vector::{AutoReset, VecEnv};

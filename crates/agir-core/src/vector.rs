@@ -30,6 +30,20 @@ pub enum VecError {
     Invalid(String),
 }
 
+/// When a copy whose episode ended starts its next one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AutoReset {
+    /// In the step that ends the episode: the step's observation is the new episode's first,
+    /// the ended episode's last one is in [`VecEnv::final_observations`] (agir's learners).
+    #[default]
+    SameStep,
+    /// In the step after: the step that ends the episode returns its last observation, and
+    /// the next step ignores the copy's action, resets it and returns the new episode's first
+    /// observation with reward 0 and both flags false (Gymnasium 1.x's default,
+    /// `AutoresetMode.NEXT_STEP`).
+    NextStep,
+}
+
 /// N copies of an environment, stepped together.
 ///
 /// Observations live in one contiguous buffer of shape `[N, ...obs shape]` (for the grid
@@ -38,7 +52,8 @@ pub enum VecError {
 /// copied to [`VecEnv::final_observations`], the copy is reset at once with the next episode seed
 /// and [`VecEnv::observations`] holds the first observation of the new episode; the flags and
 /// reward of that step describe the episode that ended, and [`VecEnv::episode_returns`] and
-/// [`VecEnv::episode_lengths`] its totals.
+/// [`VecEnv::episode_lengths`] its totals. [`VecEnv::with_autoreset`] chooses Gymnasium's
+/// next-step reset instead ([`AutoReset::NextStep`]).
 ///
 /// Episode `e` of copy `i` is seeded with [`episode_seed`]`(seed, i, e)`, so a run is
 /// reproducible whatever the number of threads. After construction nothing is allocated per step.
@@ -47,7 +62,7 @@ pub struct VecEnv<E: Env> {
     obs_len: usize,
     obs: Vec<E::Obs>,
     final_obs: Vec<E::Obs>,
-    rewards: Vec<f32>,
+    rewards: Vec<f64>,
     terminated: Vec<bool>,
     truncated: Vec<bool>,
     rejected: Vec<bool>,
@@ -58,6 +73,10 @@ pub struct VecEnv<E: Env> {
     episode_returns: Vec<f64>,
     episode_lengths: Vec<u64>,
     seed: u64,
+    autoreset: AutoReset,
+    /// Copies whose episode ended on the last step and that the next step resets
+    /// ([`AutoReset::NextStep`] only).
+    pending: Vec<bool>,
     pool: Option<rayon::ThreadPool>,
 }
 
@@ -96,6 +115,8 @@ impl<E: Env + Send> VecEnv<E> {
             episode_returns: vec![0.0; n],
             episode_lengths: vec![0; n],
             seed: 0,
+            autoreset: AutoReset::SameStep,
+            pending: vec![false; n],
             pool: None,
         })
     }
@@ -118,6 +139,18 @@ impl<E: Env + Send> VecEnv<E> {
             )
         };
         Ok(self)
+    }
+
+    /// Resets copies whose episode ended as `mode` says (the default is
+    /// [`AutoReset::SameStep`]).
+    pub fn with_autoreset(mut self, mode: AutoReset) -> Self {
+        self.autoreset = mode;
+        self
+    }
+
+    /// The auto-reset mode.
+    pub fn autoreset(&self) -> AutoReset {
+        self.autoreset
     }
 
     /// The number of copies.
@@ -153,6 +186,7 @@ impl<E: Env + Send> VecEnv<E> {
             env.reset(episode_seed(seed, i as u64, 0), obs);
         }
         self.episode.fill(0);
+        self.pending.fill(false);
         self.running_return.fill(0.0);
         self.running_length.fill(0);
         self.rewards.fill(0.0);
@@ -176,12 +210,14 @@ impl<E: Env + Send> VecEnv<E> {
         }
         let len = self.obs_len;
         let seed = self.seed;
+        let mode = self.autoreset;
         match &self.pool {
             None => {
                 for (i, action) in actions.iter().enumerate() {
                     step_one(
                         seed,
                         i,
+                        mode,
                         Slot {
                             env: &mut self.envs[i],
                             action,
@@ -193,6 +229,7 @@ impl<E: Env + Send> VecEnv<E> {
                             rejected: &mut self.rejected[i],
                             effective: &mut self.effective[i],
                             episode: &mut self.episode[i],
+                            pending: &mut self.pending[i],
                             running_return: &mut self.running_return[i],
                             running_length: &mut self.running_length[i],
                             episode_return: &mut self.episode_returns[i],
@@ -219,16 +256,18 @@ impl<E: Env + Send> VecEnv<E> {
                         self.running_length.par_iter_mut(),
                         self.episode_returns.par_iter_mut(),
                         self.episode_lengths.par_iter_mut(),
+                        self.pending.par_iter_mut(),
                     )
                         .into_par_iter(),
                 );
                 pool.install(|| {
                     slots.into_par_iter().enumerate().try_for_each(|(i, s)| {
                         let (env, action, obs, fin, r, term, trunc, rej, eff, ep, stats) = s;
-                        let (ret, length, ep_ret, ep_len) = stats;
+                        let (ret, length, ep_ret, ep_len, pending) = stats;
                         step_one(
                             seed,
                             i,
+                            mode,
                             Slot {
                                 env,
                                 action,
@@ -240,6 +279,7 @@ impl<E: Env + Send> VecEnv<E> {
                                 rejected: rej,
                                 effective: eff,
                                 episode: ep,
+                                pending,
                                 running_return: ret,
                                 running_length: length,
                                 episode_return: ep_ret,
@@ -257,14 +297,28 @@ impl<E: Env + Send> VecEnv<E> {
         &self.obs
     }
 
+    /// Moves the current observations out, leaving a buffer of defaults that the next step
+    /// fills (every step writes every copy's observation). For callers that hand each step's
+    /// batch on, e.g. as a numpy array, without copying it.
+    pub fn take_observations(&mut self) -> Vec<E::Obs> {
+        let fresh = vec![E::Obs::default(); self.obs.len()];
+        std::mem::replace(&mut self.obs, fresh)
+    }
+
+    /// Mutable access to copy `i` (for callers that read more of its state after a step,
+    /// e.g. a grid's direction and mission).
+    pub fn env_mut(&mut self, i: usize) -> Option<&mut E> {
+        self.envs.get_mut(i)
+    }
+
     /// The last observation of the episodes that ended on the last step (valid where
     /// `terminated[i] || truncated[i]`).
     pub fn final_observations(&self) -> &[E::Obs] {
         &self.final_obs
     }
 
-    /// Rewards of the last step.
-    pub fn rewards(&self) -> &[f32] {
+    /// Rewards of the last step, exactly as the environments computed them.
+    pub fn rewards(&self) -> &[f64] {
         &self.rewards
     }
 
@@ -305,12 +359,13 @@ struct Slot<'a, E: Env> {
     action: &'a E::Action,
     obs: &'a mut [E::Obs],
     final_obs: &'a mut [E::Obs],
-    reward: &'a mut f32,
+    reward: &'a mut f64,
     terminated: &'a mut bool,
     truncated: &'a mut bool,
     rejected: &'a mut bool,
     effective: &'a mut bool,
     episode: &'a mut u64,
+    pending: &'a mut bool,
     running_return: &'a mut f64,
     running_length: &'a mut u64,
     episode_return: &'a mut f64,
@@ -318,12 +373,23 @@ struct Slot<'a, E: Env> {
 }
 
 /// Steps copy `i`, recording its outputs and auto-resetting it when its episode ended.
-fn step_one<E: Env>(seed: u64, i: usize, s: Slot<'_, E>) -> Result<(), VecError> {
+fn step_one<E: Env>(seed: u64, i: usize, mode: AutoReset, s: Slot<'_, E>) -> Result<(), VecError> {
+    if *s.pending {
+        // NextStep: the episode ended on the last step; this step starts the next one.
+        *s.pending = false;
+        s.env.reset(episode_seed(seed, i as u64, *s.episode), s.obs);
+        *s.reward = 0.0;
+        *s.terminated = false;
+        *s.truncated = false;
+        *s.rejected = false;
+        *s.effective = false;
+        return Ok(());
+    }
     let st = s
         .env
         .step(s.action, s.obs)
         .map_err(|source| VecError::BadAction { index: i, source })?;
-    *s.reward = st.reward as f32;
+    *s.reward = st.reward;
     *s.terminated = st.terminated;
     *s.truncated = st.truncated;
     *s.rejected = st.feedback.rejected;
@@ -331,13 +397,18 @@ fn step_one<E: Env>(seed: u64, i: usize, s: Slot<'_, E>) -> Result<(), VecError>
     *s.running_return += st.reward;
     *s.running_length += 1;
     if st.done() {
-        s.final_obs.copy_from_slice(s.obs);
         *s.episode_return = *s.running_return;
         *s.episode_length = *s.running_length;
         *s.running_return = 0.0;
         *s.running_length = 0;
         *s.episode += 1;
-        s.env.reset(episode_seed(seed, i as u64, *s.episode), s.obs);
+        match mode {
+            AutoReset::SameStep => {
+                s.final_obs.copy_from_slice(s.obs);
+                s.env.reset(episode_seed(seed, i as u64, *s.episode), s.obs);
+            }
+            AutoReset::NextStep => *s.pending = true,
+        }
     }
     Ok(())
 }

@@ -132,7 +132,7 @@ fn duplicated_actions_reject_wrong_copies_without_touching_the_state() {
     );
 }
 
-fn run_vec(threads: usize, seed: u64) -> Vec<(Vec<u8>, Vec<f32>, Vec<bool>)> {
+fn run_vec(threads: usize, seed: u64) -> Vec<(Vec<u8>, Vec<f64>, Vec<bool>)> {
     let envs: Vec<Line> = (0..5).map(|_| Line::new(6)).collect();
     let mut v = VecEnv::new(envs).unwrap().with_threads(threads).unwrap();
     v.reset(seed);
@@ -208,4 +208,45 @@ fn vector_refuses_bad_actions_before_stepping_anything() {
     assert!(matches!(err, VecError::BadAction { index: 1, .. }), "{err}");
     assert_eq!(v.observations(), &before[..], "no copy was stepped");
     assert!(VecEnv::<Line>::new(vec![]).is_err());
+}
+
+#[test]
+fn next_step_autoreset_returns_the_last_observation_then_resets_on_the_following_step() {
+    use agir_core::AutoReset;
+    // Seed 0: copy 0 starts at cell 0 of a 3-cell line and reaches the goal in 2 steps.
+    let mut v = VecEnv::new(vec![Line::new(3)])
+        .unwrap()
+        .with_autoreset(AutoReset::NextStep);
+    let mut same = VecEnv::new(vec![Line::new(3)]).unwrap();
+    v.reset(0);
+    same.reset(0);
+    v.step(&[1]).unwrap();
+    v.step(&[1]).unwrap();
+    same.step(&[1]).unwrap();
+    same.step(&[1]).unwrap();
+    assert!(v.terminated()[0] && same.terminated()[0]);
+    assert_eq!(
+        v.observations(),
+        &[2, 2],
+        "the ending step shows the goal cell"
+    );
+    assert_eq!(v.episode_returns()[0], 1.0);
+    assert_eq!(same.final_observations(), v.observations());
+    // The next step ignores the action (0 would move left) and starts episode 1.
+    v.step(&[0]).unwrap();
+    assert_eq!(
+        v.observations(),
+        same.observations(),
+        "the same episode seed"
+    );
+    assert_eq!(v.observations()[1], 0, "a fresh episode");
+    assert_eq!(
+        (v.rewards()[0], v.terminated()[0], v.truncated()[0]),
+        (0.0, false, false)
+    );
+    // Taking the batch out leaves the stepping intact.
+    let taken = v.take_observations();
+    assert_eq!(taken, same.observations());
+    v.step(&[1]).unwrap();
+    assert_eq!(v.observations()[1], 1);
 }

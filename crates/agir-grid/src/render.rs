@@ -365,14 +365,48 @@ fn visible_cells(world: &GridWorld) -> Vec<bool> {
 ///
 /// The frame is `tile * grid.width()` by `tile * grid.height()` pixels.
 pub fn render_world(world: &GridWorld, tile: usize, highlight_view: bool) -> Frame {
-    let grid = &world.grid;
-    let (w, h) = (grid.width(), grid.height());
-    let mut frame = Frame::new(w * tile, h * tile);
+    let (w, h) = (world.grid.width(), world.grid.height());
     let seen = if highlight_view {
         visible_cells(world)
     } else {
         vec![false; w * h]
     };
+    render_cells(world, tile, &seen)
+}
+
+/// A picture of what the agent sees, as MiniGrid's `get_frame(agent_pov=True)` draws it: the
+/// `V x V` view with the agent at the bottom centre facing up, the cells it cannot see left
+/// black and the ones it sees highlighted. `tile` pixels per cell; the frame is `V * tile`
+/// pixels square.
+pub fn render_pov(world: &GridWorld, tile: usize) -> Frame {
+    let v = world.view_size;
+    let mut obs = vec![0u8; v * v * 3];
+    world.observe_into(&mut ViewScratch::default(), &mut obs);
+    let mut view = GridWorld::new(v, v);
+    let mut seen = vec![false; v * v];
+    for x in 0..v {
+        for y in 0..v {
+            let i = 3 * (x * v + y);
+            let code = [obs[i], obs[i + 1], obs[i + 2]];
+            // Type 0 is `unseen`: MiniGrid leaves those cells empty and unlit.
+            if code[0] != 0 {
+                seen[y * v + x] = true;
+                if let Ok(obj) = Object::decode(code) {
+                    view.grid.set(Pos::new(x as i32, y as i32), obj);
+                }
+            }
+        }
+    }
+    view.agent_pos = Pos::new((v / 2) as i32, (v - 1) as i32);
+    view.agent_dir = 3;
+    render_cells(&view, tile, &seen)
+}
+
+/// Draws `world` with the cells where `seen` (row-major, `y * width + x`) is true highlighted.
+fn render_cells(world: &GridWorld, tile: usize, seen: &[bool]) -> Frame {
+    let grid = &world.grid;
+    let (w, h) = (grid.width(), grid.height());
+    let mut frame = Frame::new(w * tile, h * tile);
     // Tiles repeat a lot (walls, empty cells): draw each distinct one once.
     let mut cache: HashMap<([u8; 3], Option<u8>, bool), Vec<u8>> = HashMap::new();
     for y in 0..h {
@@ -742,6 +776,34 @@ mod tests {
             p.x as usize * tile + tile / 2,
             p.y as usize * tile + tile / 2,
         )
+    }
+
+    #[test]
+    fn the_point_of_view_shows_the_view_with_the_agent_at_the_bottom_facing_up() {
+        let world = doorkey();
+        let tile = 8;
+        let pov = render_pov(&world, tile);
+        assert_eq!((pov.width, pov.height), (7 * tile, 7 * tile));
+        // The agent, drawn at the bottom centre (a seen, so highlighted, cell), is MiniGrid's
+        // red triangle pointing up: red near the top of its tile's middle column, not at the
+        // tile's bottom corners.
+        let red = |p: [u8; 3]| p[0] > 150 && p[1] < 100 && p[2] < 100;
+        let (ax, ay) = (3 * tile, 6 * tile);
+        assert!(red(pov.pixel(ax + tile / 2, ay + tile / 3)));
+        assert!(!red(pov.pixel(ax + 1, ay + tile - 2)));
+        // Every cell the observation says is unseen is black; seen cells are lit.
+        let mut obs = vec![0u8; 7 * 7 * 3];
+        world.observe_into(&mut ViewScratch::default(), &mut obs);
+        for x in 0..7 {
+            for y in 0..7 {
+                let px = pov.pixel(x * tile + tile / 2, y * tile + tile / 2);
+                if obs[3 * (x * 7 + y)] == 0 {
+                    assert_eq!(px, [0, 0, 0], "unseen cell ({x}, {y})");
+                } else if obs[3 * (x * 7 + y)] == 1 && (x, y) != (3, 6) {
+                    assert!(px.iter().all(|&c| c > 0), "seen empty cell ({x}, {y}) lit");
+                }
+            }
+        }
     }
 
     /// A fresh directory for a test's files.

@@ -162,10 +162,10 @@ enum Experiment {
         #[command(flatten)]
         common: ReproCommon,
         /// The environment id.
-        #[arg(long, default_value = "MiniGrid-MultiRoom-N7-S4-v0")]
+        #[arg(long, default_value = agir_lab::experiments::dowham::DEFAULT_ENV)]
         env: String,
         /// The methods, comma-separated.
-        #[arg(long, default_value = "dowham,count,rnd,ride,amigo,none")]
+        #[arg(long, default_value = agir_lab::experiments::dowham::DEFAULT_METHODS)]
         methods: String,
         /// Frames per run (default: the scale's; smoke 40000, paper the reference budget of
         /// the environment: MultiRoom-N7-S4 10M, N12-S10 30M, KeyCorridorS3R3 20M, S4R3 30M,
@@ -192,7 +192,7 @@ enum Experiment {
         common: ReproCommon,
         /// The methods, comma-separated: dqn, her, noisy:P (P in [0, 1]), higher, higher:K
         /// (switched on after K positive trajectories), reward.
-        #[arg(long, default_value = "dqn,her,higher,reward")]
+        #[arg(long, default_value = agir_lab::experiments::higher::DEFAULT_METHODS)]
         methods: String,
         /// Environment steps per run (default: the scale's).
         #[arg(long)]

@@ -40,6 +40,12 @@ pub fn label(method: &str) -> &str {
         .map_or(method, |p| p.1)
 }
 
+/// The environment `agir repro dowham` trains on by default.
+pub const DEFAULT_ENV: &str = "MiniGrid-MultiRoom-N7-S4-v0";
+
+/// The methods `agir repro dowham` compares by default, in figure order.
+pub const DEFAULT_METHODS: &str = "dowham,count,rnd,ride,amigo,none";
+
 /// A return reaches the threshold when it is at least this share of the best final return.
 pub const THRESHOLD: f64 = 0.9;
 

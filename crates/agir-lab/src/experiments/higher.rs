@@ -22,6 +22,17 @@ use crate::summary::Summary;
 /// The shipped preset of the runs.
 pub const PRESET: &str = "higher";
 
+/// The methods `agir repro higher` compares by default.
+pub const DEFAULT_METHODS: &str = "dqn,her,higher,reward";
+
+/// Whether the run in `dir` has trained `total_frames` (its outcome file says so).
+pub fn finished(dir: &Path, total_frames: u64) -> bool {
+    std::fs::read_to_string(dir.join(OUTCOME))
+        .ok()
+        .and_then(|t| serde_json::from_str::<TrainOutcome>(&t).ok())
+        .is_some_and(|o| o.frames == total_frames)
+}
+
 /// HIGhER's comparison, as asked on the command line.
 #[derive(Clone, Debug)]
 pub struct Higher {

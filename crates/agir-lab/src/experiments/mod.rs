@@ -12,6 +12,7 @@ pub mod higher;
 pub mod higher_generator;
 pub mod isr;
 pub mod status;
+pub mod sweep;
 
 use std::path::PathBuf;
 use std::sync::Mutex;

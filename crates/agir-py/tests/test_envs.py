@@ -1,0 +1,238 @@
+"""agir's Python package: Gymnasium registration, MiniGrid's spaces and wrappers, the
+conformance traces through the Python API, seeding, feedback, and errors."""
+
+import gzip
+import json
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import agir
+from agir import _agir
+
+IDS = agir.environment_ids()
+GRID_IDS = [i for i, family, _, _ in _agir.registered() if family == "grid"]
+
+
+def test_every_id_is_registered_under_the_agir_namespace():
+    assert len(IDS) > 40
+    for env_id in IDS:
+        assert f"agir/{env_id}" in gym.registry
+    assert "agir/MiniGrid-DoorKey-8x8-v0" in gym.registry
+    assert "agir/ForbiddenRooms-v0" in gym.registry
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes(env_id):
+    env = gym.make(f"agir/{env_id}").unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the checker's warnings are failures too
+        check_env(env, skip_render_check=True)
+    if env.metadata["render_modes"][0] == "rgb_array":
+        rendered = gym.make(f"agir/{env_id}", render_mode="rgb_array").unwrapped
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(rendered)
+
+
+def test_minigrid_observation_and_action_spaces():
+    minigrid = pytest.importorskip("minigrid")  # noqa: F841
+    ours = gym.make("agir/MiniGrid-DoorKey-8x8-v0")
+    theirs = gym.make("MiniGrid-DoorKey-8x8-v0")
+    for key in ("image", "direction"):
+        assert ours.observation_space[key] == theirs.observation_space[key]
+    assert isinstance(ours.observation_space["mission"], gym.spaces.Text)
+    assert ours.action_space == theirs.action_space
+    obs, _ = ours.reset(seed=3)
+    assert obs["image"].dtype == np.uint8 and obs["image"].shape == (7, 7, 3)
+    assert obs["mission"] == "use the key to open the door and then get to the goal"
+    assert ours.observation_space.contains(obs)
+    small = gym.make("agir/MiniGrid-Empty-8x8-v0", view_size=5)
+    assert small.observation_space["image"].shape == (5, 5, 3)
+
+
+def test_minigrid_wrappers_work_unchanged():
+    wrappers = pytest.importorskip("minigrid.wrappers")
+    for wrap, shape in [
+        (wrappers.ImgObsWrapper, (7, 7, 3)),
+        (wrappers.FlatObsWrapper, (7 * 7 * 3 + 28 * 96,)),
+        (wrappers.RGBImgPartialObsWrapper, (56, 56, 3)),
+        (wrappers.RGBImgObsWrapper, (64, 64, 3)),
+        (wrappers.FullyObsWrapper, (8, 8, 3)),
+        (wrappers.OneHotPartialObsWrapper, (7, 7, 20)),
+    ]:
+        env = wrap(gym.make("agir/MiniGrid-DoorKey-8x8-v0"))
+        obs, _ = env.reset(seed=0)
+        for action in [0, 2, 2, 1, 2, 3, 5]:
+            obs, *_ = env.step(action)
+            assert env.observation_space.contains(obs), wrap.__name__
+        image = obs if not isinstance(obs, dict) else obs["image"]
+        assert image.shape == shape, wrap.__name__
+    # FullyObsWrapper: the whole grid with the agent at its cell (type 10, its direction).
+    env = wrappers.FullyObsWrapper(gym.make("agir/MiniGrid-DoorKey-8x8-v0"))
+    obs, _ = env.reset(seed=0)
+    x, y = env.unwrapped.agent_pos
+    assert tuple(obs["image"][x, y]) == (10, 0, env.unwrapped.agent_dir)
+    assert (obs["image"][0, :, 0] == 2).all(), "the left wall"
+    # RGBImgPartialObsWrapper draws what the agent sees: the agent red at the bottom centre.
+    env = wrappers.RGBImgPartialObsWrapper(gym.make("agir/MiniGrid-Empty-8x8-v0"), tile_size=8)
+    obs, _ = env.reset(seed=0)
+    r, g, b = obs["image"][6 * 8 + 3, 3 * 8 + 4]
+    assert r > 150 and g < 100 and b < 100
+
+
+def _traces():
+    return _agir.conformance_traces()
+
+
+@pytest.mark.parametrize("name", [n for n, _ in _traces()])
+def test_conformance_traces_replay_through_the_python_api(name):
+    data = dict(_traces())[name]
+    trace = json.loads(gzip.decompress(data))
+    for e, episode in enumerate(trace["episodes"]):
+        env = agir.MiniGridEnv.from_trace(data, e)
+        obs, _ = env.reset(seed=0)
+        initial = episode["initial"]
+        assert obs["image"].tolist() == initial["image"], f"episode {e}: reset image"
+        assert obs["mission"] == initial["mission"]
+        for t, step in enumerate(episode["steps"]):
+            obs, reward, terminated, truncated, info = env.step(step["action"])
+            where = f"episode {e} step {t}"
+            assert obs["image"].tolist() == step["image"], where
+            assert obs["direction"] == step["direction"], where
+            assert reward == step["reward"], where
+            assert (terminated, truncated) == (step["terminated"], step["truncated"]), where
+            assert list(env.unwrapped.agent_pos) == step["agent_pos"], where
+            w, h = env.unwrapped.width, env.unwrapped.height
+            assert env.unwrapped.grid.encode().tolist() == step["grid"], where
+            assert (w, h) == (initial["width"], initial["height"])
+
+
+def test_seeding_reproduces_trajectories_and_matches_copy_zero_of_a_vector():
+    def rollout(env, seed, steps=300):
+        obs, _ = env.reset(seed=seed)
+        images = [obs["image"].copy()]
+        rng = np.random.default_rng(0)
+        for _ in range(steps):
+            obs, reward, terminated, truncated, _ = env.step(int(rng.integers(7)))
+            images.append(obs["image"].copy())
+            if terminated or truncated:
+                obs, _ = env.reset()
+                images.append(obs["image"].copy())
+        return np.stack(images)
+
+    env = gym.make("agir/MiniGrid-MultiRoom-N4-S5-v0")
+    first = rollout(env, 11)
+    assert (rollout(env, 11) == first).all()
+    assert not (rollout(env, 12) == first).all()
+    # reset(seed=S) starts the level a 1-copy vector seeded with S starts.
+    vec = agir.AgirVectorEnv("MiniGrid-MultiRoom-N4-S5-v0", num_envs=1)
+    vobs, _ = vec.reset(seed=11)
+    assert (vobs["image"][0] == first[0]).all()
+
+
+def test_the_action_feedback_is_in_info():
+    env = gym.make("agir/ForbiddenRooms-v0")
+    obs, info = env.reset(seed=0)
+    mask = info["action_mask"]
+    assert mask.dtype == bool and mask.shape == (15,) and mask.sum() == 3
+    wrong = int(np.flatnonzero(~mask)[0])
+    after, reward, terminated, truncated, info = env.step(wrong)
+    assert info["rejected"] and not info["effective"]
+    assert (after[-1] == obs[-1]).all(), "a rejected action leaves the state unchanged"
+    right = int(np.flatnonzero(mask)[0])  # a turn: always effective
+    _, _, _, _, info = env.step(right)
+    assert not info["rejected"] and info["effective"]
+    grid = gym.make("agir/MiniGrid-Empty-5x5-v0")
+    grid.reset(seed=0)
+    _, _, _, _, info = grid.step(3)  # pickup facing nothing changes nothing
+    assert info == {"rejected": False, "effective": False}
+
+
+def test_fetch_attr_observations_and_the_hindsight_sentence():
+    env = gym.make("agir/MiniGrid-FetchAttr-10x10-N10-v0")
+    vocabulary = agir.FetchAttrEnv.vocabulary
+    assert len(vocabulary) == 27
+    found = False
+    for seed in range(200):
+        obs, _ = env.reset(seed=seed)
+        assert obs["image"].shape == (7, 7, 4)
+        words = [vocabulary[t] for t in obs["mission_tokens"]]
+        assert all(w in words for w in obs["mission"].split()), (words, obs["mission"])
+        rng = np.random.default_rng(seed)
+        for _ in range(40):
+            obs, reward, terminated, truncated, info = env.step(int(rng.integers(4)))
+            if terminated and reward == 0.0:
+                assert info["hindsight_mission"], info
+                found = True
+            if terminated or truncated:
+                break
+        if found:
+            break
+    assert found, "no wrong pickup in 200 random episodes"
+
+
+def test_text_games_in_the_manner_of_textworld_gym():
+    env = gym.make("agir/TextWorld-v0", game_seed=3)
+    obs, info = env.reset(seed=0)
+    assert isinstance(obs, str) and obs
+    commands = env.unwrapped.commands
+    assert env.action_space.n == len(commands)
+    # TextWorld's admissible commands (look and inventory included); the mask is over the
+    # action list, the verb-object commands.
+    admissible = info["admissible_commands"]
+    assert "look" in admissible and "inventory" in admissible
+    masked = {commands[i] for i in np.flatnonzero(info["action_mask"])}
+    assert masked and masked == set(admissible) & set(commands)
+    obs, reward, terminated, truncated, info = env.step(sorted(masked)[0])
+    assert isinstance(obs, str) and "score" in info and "won" in info
+    with pytest.raises(ValueError, match="not one of the game"):
+        env.step("dance wildly")
+
+
+def test_frames_are_agir_renders():
+    env = gym.make("agir/MiniGrid-DoorKey-8x8-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (8 * 32, 8 * 32, 3) and frame.dtype == np.uint8
+    assert (frame == env.unwrapped.get_frame(highlight=True, tile_size=32)).all()
+    pov = env.unwrapped.get_frame(tile_size=10, agent_pov=True)
+    assert pov.shape == (70, 70, 3)
+    fetch = gym.make("agir/MiniGrid-FetchAttr-10x10-N10-v0", render_mode="rgb_array")
+    fetch.reset(seed=0)
+    assert fetch.render().shape == (12 * 32, 12 * 32, 3)
+
+
+def test_bad_input_raises_clear_python_errors():
+    with pytest.raises(ValueError, match="MiniGrid-DoorKey-8x8-v0"):
+        agir.make("MiniGrid-DoorKey-8x9-v0")
+    with pytest.raises(gym.error.Error):
+        gym.make("agir/MiniGrid-DoorKey-8x9-v0")
+    with pytest.raises(ValueError, match="reward_less"):
+        agir.make("MiniGrid-Empty-5x5-v0", reward_less=True)
+    env = agir.make("MiniGrid-Empty-5x5-v0")
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="outside the action space"):
+        env.step(7)
+    with pytest.raises(ValueError, match="outside the action space"):
+        env.step(-1)
+    with pytest.raises(TypeError, match="integer"):
+        env.step(1.5)
+    with pytest.raises(TypeError, match="integer"):
+        env.step(np.array([1, 2]))
+    env.step(np.int64(1))  # numpy integers are integers
+    while True:
+        _, _, terminated, truncated, _ = env.step(0)
+        if terminated or truncated:
+            break
+    with pytest.raises(RuntimeError, match="ended"):
+        env.step(0)
+    with pytest.raises(gym.error.Error, match="Seed"):
+        env.reset(seed=-1)
+    with pytest.raises(ValueError, match="2\\*\\*64"):
+        env.reset(seed=2**64)
