@@ -75,7 +75,13 @@ def main():
             lambda k: gym.make_vec(args.env, num_envs=k, vectorization_mode="sync"), n, args.seconds
         )
         asyn = vector(
-            lambda k: gym.make_vec(args.env, num_envs=k, vectorization_mode="async"), n, args.seconds
+            lambda k: gym.make_vec(
+                args.env, num_envs=k, vectorization_mode="async",
+                # MiniGrid's MissionSpace has no shared-memory layout.
+                vector_kwargs={"shared_memory": False},
+            ),
+            n,
+            args.seconds,
         )
         best = max(sync, asyn)
         print(

@@ -3,10 +3,11 @@
 use agir_core::{Env, Step};
 use agir_envs::{make, AnyEnv, EnvSpec, Family};
 use agir_grid::GridWorld;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::{PyBytes, PyDict, PyString};
 
 /// The family names the Python side dispatches on.
 pub fn family_name(f: Family) -> &'static str {
@@ -53,6 +54,10 @@ pub struct PyEnv {
     obs: Vec<u8>,
     tokens: Vec<u32>,
     n_actions: u64,
+    /// Whether the environment knows its available actions before acting.
+    masked: bool,
+    /// The last mission as a Python string, rebuilt only when it changes.
+    mission: Option<(String, Py<PyString>)>,
     started: bool,
     done: bool,
 }
@@ -67,6 +72,14 @@ impl PyEnv {
             Family::Text => (Vec::new(), vec![0; len]),
             _ => (vec![0; len], Vec::new()),
         };
+        let mut probe = vec![false; n_actions as usize];
+        let masked = match &env {
+            AnyEnv::Grid(e) => e.action_mask(&mut probe),
+            AnyEnv::Rewardless(e) => e.action_mask(&mut probe),
+            AnyEnv::ForbiddenRooms(e) => e.action_mask(&mut probe),
+            AnyEnv::FetchAttr(e) => e.action_mask(&mut probe),
+            AnyEnv::Text(g) => g.env.action_mask(&mut probe),
+        };
         Ok(PyEnv {
             id,
             family,
@@ -74,6 +87,8 @@ impl PyEnv {
             obs,
             tokens,
             n_actions,
+            masked,
+            mission: None,
             started: false,
             done: false,
         })
@@ -103,23 +118,82 @@ impl PyEnv {
         r.map_err(|e| PyValueError::new_err(format!("{}: {e}", self.id)))
     }
 
-    /// The observation as the Python class builds its dict from: the raw u8 buffer for the
-    /// image families, and the family's extras.
-    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let image = || PyArray1::from_slice(py, &self.obs);
-        Ok(match &self.env {
+    /// The observation as Gymnasium sees it: MiniGrid's dict for grids, the stacked frames
+    /// for ForbiddenRooms, FetchAttr's dict, the game's answer for text games.
+    fn observation<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let shaped = |obs: &[u8], shape: &[usize]| -> PyResult<Bound<'py, PyAny>> {
+            Ok(PyArray1::from_slice(py, obs).reshape(shape)?.into_any())
+        };
+        match &self.env {
             AnyEnv::Grid(_) | AnyEnv::Rewardless(_) => {
                 let w = self.world()?;
-                (image(), w.agent_dir, w.mission.as_str())
-                    .into_pyobject(py)?
-                    .into_any()
+                let v = w.view_size;
+                let d = PyDict::new(py);
+                d.set_item(intern!(py, "image"), shaped(&self.obs, &[v, v, 3])?)?;
+                d.set_item(intern!(py, "direction"), w.agent_dir)?;
+                let mission = w.mission.as_str();
+                let cached = match &self.mission {
+                    Some((text, s)) if text == mission => s.clone_ref(py),
+                    _ => {
+                        let s = PyString::new(py, mission).unbind();
+                        self.mission = Some((mission.to_string(), s.clone_ref(py)));
+                        s
+                    }
+                };
+                d.set_item(intern!(py, "mission"), cached)?;
+                Ok(d.into_any())
             }
-            AnyEnv::ForbiddenRooms(_) => image().into_any(),
-            AnyEnv::FetchAttr(e) => (image(), e.mission().text.as_str())
-                .into_pyobject(py)?
-                .into_any(),
-            AnyEnv::Text(g) => g.env.last_feedback().into_pyobject(py)?.into_any(),
-        })
+            AnyEnv::ForbiddenRooms(e) => shaped(&self.obs, &e.observation_space().shape),
+            AnyEnv::FetchAttr(e) => {
+                let space = e.observation_space();
+                let d = PyDict::new(py);
+                for part in &space.parts {
+                    let key = if part.name == "mission" {
+                        "mission_tokens"
+                    } else {
+                        part.name.as_str()
+                    };
+                    d.set_item(key, shaped(part.of(&self.obs), &part.shape)?)?;
+                }
+                d.set_item(intern!(py, "mission"), e.mission().text.as_str())?;
+                Ok(d.into_any())
+            }
+            AnyEnv::Text(g) => Ok(g.env.last_feedback().into_pyobject(py)?.into_any()),
+        }
+    }
+
+    /// The step's `info`: the feedback, the action mask where known, FetchAttr's hindsight
+    /// sentence after a wrong pickup.
+    fn info<'py>(&self, py: Python<'py>, st: &Step) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item(intern!(py, "rejected"), st.feedback.rejected)?;
+        d.set_item(intern!(py, "effective"), st.feedback.effective)?;
+        if let Some(mask) = self.mask(py) {
+            d.set_item(intern!(py, "action_mask"), mask)?;
+        }
+        if let AnyEnv::FetchAttr(e) = &self.env {
+            if let Some(m) = e.hindsight_mission() {
+                d.set_item(intern!(py, "hindsight_mission"), m.text.as_str())?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The action mask where the environment knows it (decided once: it is the same for every
+    /// state of an environment).
+    fn mask<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<bool>>> {
+        if !self.masked {
+            return None;
+        }
+        let mut mask = vec![false; self.n_actions as usize];
+        let known = match &self.env {
+            AnyEnv::Grid(e) => e.action_mask(&mut mask),
+            AnyEnv::Rewardless(e) => e.action_mask(&mut mask),
+            AnyEnv::ForbiddenRooms(e) => e.action_mask(&mut mask),
+            AnyEnv::FetchAttr(e) => e.action_mask(&mut mask),
+            AnyEnv::Text(g) => g.env.action_mask(&mut mask),
+        };
+        known.then(|| PyArray1::from_vec(py, mask))
     }
 }
 
@@ -204,13 +278,14 @@ impl PyEnv {
         self.observation(py)
     }
 
-    /// Applies `action`: `(observation, reward, terminated, truncated, rejected, effective)`.
+    /// Applies `action`: Gymnasium's `(observation, reward, terminated, truncated, info)`, with
+    /// the feedback (`rejected`, `effective`) and the action mask in `info`.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         action: i64,
-    ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, bool, bool)> {
+    ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, Bound<'py, PyDict>)> {
         if !self.started {
             return Err(PyRuntimeError::new_err(format!(
                 "{}: call reset() before step()",
@@ -231,23 +306,14 @@ impl PyEnv {
             st.reward,
             st.terminated,
             st.truncated,
-            st.feedback.rejected,
-            st.feedback.effective,
+            self.info(py, &st)?,
         ))
     }
 
     /// The available actions where the environment knows them before acting (ForbiddenRooms,
     /// the text games), else `None`.
     fn action_mask<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<bool>>> {
-        let mut mask = vec![false; self.n_actions as usize];
-        let known = match &self.env {
-            AnyEnv::Grid(e) => e.action_mask(&mut mask),
-            AnyEnv::Rewardless(e) => e.action_mask(&mut mask),
-            AnyEnv::ForbiddenRooms(e) => e.action_mask(&mut mask),
-            AnyEnv::FetchAttr(e) => e.action_mask(&mut mask),
-            AnyEnv::Text(g) => g.env.action_mask(&mut mask),
-        };
-        known.then(|| PyArray1::from_vec(py, mask))
+        self.mask(py)
     }
 
     // --- grid worlds: what MiniGrid's wrappers read -------------------------------------

@@ -19,9 +19,19 @@ OPTIONS = dict(scale="smoke", seeds=2, methods="count,none", frames=12800)
 
 def _agir_bin():
     path = os.environ.get("AGIR_BIN") or shutil.which("agir")
-    if not path:
+    if not path or not os.path.exists(path):
+        if os.environ.get("AGIR_REQUIRE_RAY"):
+            pytest.fail(f"AGIR_REQUIRE_RAY is set but the agir binary is missing: {path}")
         pytest.skip("no agir binary: set AGIR_BIN to target/<profile>/agir")
     return path
+
+
+def _ray():
+    if os.environ.get("AGIR_REQUIRE_RAY"):
+        import ray
+
+        return ray
+    return pytest.importorskip("ray")
 
 
 def _comparable(summary):
@@ -49,7 +59,7 @@ def test_plan_lists_the_runs_and_refuses_bad_options(tmp_path):
 
 
 def test_a_ray_sweep_writes_the_summary_agir_repro_writes(tmp_path):
-    ray = pytest.importorskip("ray")
+    ray = _ray()
     binary = _agir_bin()
     out = tmp_path / "sweep"
     lines = agir.sweep.run(

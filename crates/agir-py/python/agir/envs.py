@@ -105,20 +105,17 @@ class AgirEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        raw = self._env.reset(self._episode_seed(seed))
-        obs = self._observation(raw)
+        obs = self._observed(self._env.reset(self._episode_seed(seed)))
         info = self._reset_info()
         if self.render_mode == "human":
             self.render()
         return obs, info
 
     def step(self, action):
-        raw, reward, terminated, truncated, rejected, effective = self._env.step(
-            self._action_index(action)
-        )
-        obs = self._observation(raw)
-        info = {"rejected": rejected, "effective": effective}
-        self._step_info(info)
+        if type(action) is not int:
+            action = self._action_index(action)
+        obs, reward, terminated, truncated, info = self._env.step(action)
+        self._step_info(obs, info)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
@@ -140,21 +137,19 @@ class AgirEnv(gym.Env):
             action = action.item()
         return int(action)
 
+    def _observed(self, obs):
+        """Hook: what a subclass records of an observation."""
+        return obs
+
     def _reset_info(self) -> dict:
         info: dict = {}
-        self._mask_info(info)
-        return info
-
-    def _step_info(self, info: dict) -> None:
-        self._mask_info(info)
-
-    def _mask_info(self, info: dict) -> None:
         mask = self._env.action_mask()
         if mask is not None:
             info["action_mask"] = mask
+        return info
 
-    def _observation(self, raw):
-        raise NotImplementedError
+    def _step_info(self, obs, info: dict) -> None:
+        """Hook: what a subclass adds to a step's ``info``."""
 
     # --- rendering ---------------------------------------------------------------------------
 
@@ -277,14 +272,12 @@ class MiniGridEnv(AgirEnv):
         env._init_from(raw, **kwargs)
         return env
 
-    def _observation(self, raw):
-        image, direction, mission = raw
-        self._mission = mission
-        return {
-            "image": image.reshape(self._view, self._view, 3),
-            "direction": direction,
-            "mission": mission,
-        }
+    def _observed(self, obs):
+        self._mission = obs["mission"]
+        return obs
+
+    def _step_info(self, obs, info: dict) -> None:
+        self._mission = obs["mission"]
 
     def _render_frame(self):
         return self.get_frame(self.highlight, self.tile_size, self.agent_pov)
@@ -352,8 +345,11 @@ class ForbiddenRoomsEnv(MiniGridEnv):
         self._shape = tuple(self._env.obs_shape)
         self.observation_space = spaces.Box(0, 255, self._shape, np.uint8)
 
-    def _observation(self, raw):
-        return raw.reshape(self._shape)
+    def _observed(self, obs):
+        return obs
+
+    def _step_info(self, obs, info: dict) -> None:
+        pass
 
 
 class FetchAttrEnv(AgirEnv):
@@ -367,33 +363,14 @@ class FetchAttrEnv(AgirEnv):
 
     def __init__(self, env_id: str, render_mode: str | None = None, **params: Any):
         super().__init__(env_id, render_mode=render_mode, **params)
-        parts = {name: (offset, tuple(shape)) for name, offset, shape in self._env.obs_parts}
-        self._image = parts["image"]
-        self._tokens = parts["mission"]
+        parts = {name: tuple(shape) for name, _offset, shape in self._env.obs_parts}
         self.observation_space = spaces.Dict(
             {
-                "image": spaces.Box(0, 255, self._image[1], np.uint8),
+                "image": spaces.Box(0, 255, parts["image"], np.uint8),
                 "mission": mission_space(),
-                "mission_tokens": spaces.Box(
-                    0, len(self.vocabulary) - 1, self._tokens[1], np.uint8
-                ),
+                "mission_tokens": spaces.Box(0, len(self.vocabulary) - 1, parts["mission"], np.uint8),
             }
         )
-
-    def _observation(self, raw):
-        flat, mission = raw
-        (io, ishape), (to, tshape) = self._image, self._tokens
-        return {
-            "image": flat[io : io + int(np.prod(ishape))].reshape(ishape),
-            "mission": mission,
-            "mission_tokens": flat[to : to + int(np.prod(tshape))].reshape(tshape),
-        }
-
-    def _step_info(self, info: dict) -> None:
-        super()._step_info(info)
-        hindsight = self._env.hindsight_mission()
-        if hindsight is not None:
-            info["hindsight_mission"] = hindsight
 
 
 class TextWorldEnv(AgirEnv):
@@ -424,9 +401,9 @@ class TextWorldEnv(AgirEnv):
             return self._index[action]
         return super()._action_index(action)
 
-    def _observation(self, raw):
-        self._last = raw
-        return raw
+    def _observed(self, obs):
+        self._last = obs
+        return obs
 
     def _text_info(self, info: dict) -> None:
         description, inventory, admissible, score, max_score, won = self._env.text_state()
@@ -444,8 +421,8 @@ class TextWorldEnv(AgirEnv):
         self._text_info(info)
         return info
 
-    def _step_info(self, info: dict) -> None:
-        super()._step_info(info)
+    def _step_info(self, obs, info: dict) -> None:
+        self._last = obs
         self._text_info(info)
 
     def render(self):
