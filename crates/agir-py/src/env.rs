@@ -35,8 +35,8 @@ pub fn spec_of(id: &str, params_json: &str) -> PyResult<EnvSpec> {
 }
 
 /// Checks a Python action (any integer) against `n` discrete actions.
-pub fn check_action(action: i64, n: u64) -> PyResult<u32> {
-    if action < 0 || action as u64 >= n {
+pub fn check_action(action: i128, n: u64) -> PyResult<u32> {
+    if action < 0 || action >= i128::from(n) {
         return Err(PyValueError::new_err(format!(
             "action {action} is outside the action space Discrete({n}): give an integer from 0 to {}",
             n.saturating_sub(1)
@@ -44,6 +44,9 @@ pub fn check_action(action: i64, n: u64) -> PyResult<u32> {
     }
     Ok(action as u32)
 }
+
+/// The largest frame `frame` draws.
+const MAX_FRAME_BYTES: usize = 1 << 28;
 
 /// One environment of agir with its observation buffer.
 #[pyclass(name = "Env", module = "agir._agir")]
@@ -216,9 +219,9 @@ impl PyEnv {
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let ep = trace.episodes.get(episode).ok_or_else(|| {
             PyValueError::new_err(format!(
-                "the trace has {} episodes, not {}",
+                "episode {episode}: the trace has {} episodes, 0 to {}",
                 trace.episodes.len(),
-                episode + 1
+                trace.episodes.len().saturating_sub(1)
             ))
         })?;
         let world = ep
@@ -284,7 +287,7 @@ impl PyEnv {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        action: i64,
+        action: i128,
     ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, Bound<'py, PyDict>)> {
         if !self.started {
             return Err(PyRuntimeError::new_err(format!(
@@ -401,6 +404,22 @@ impl PyEnv {
         if tile == 0 || tile > 256 {
             return Err(PyValueError::new_err(format!(
                 "tile_size must be from 1 to 256 pixels, got {tile}"
+            )));
+        }
+        let cells = match &self.env {
+            AnyEnv::FetchAttr(e) => e.config().size * e.config().size,
+            AnyEnv::Text(_) => 0,
+            _ if agent_pov => self.world()?.view_size.pow(2),
+            _ => {
+                let g = &self.world()?.grid;
+                g.width() * g.height()
+            }
+        };
+        if cells * tile * tile * 3 > MAX_FRAME_BYTES {
+            return Err(PyValueError::new_err(format!(
+                "a frame of {cells} cells at {tile} pixels per cell would take more than \
+                 {} MiB: choose a smaller tile_size",
+                MAX_FRAME_BYTES >> 20
             )));
         }
         let frame = match &self.env {

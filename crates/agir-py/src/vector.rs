@@ -58,6 +58,9 @@ fn vector<E: Env + Send>(
         .with_autoreset(AutoReset::NextStep))
 }
 
+/// The largest observation batch (bytes) a vector steps into.
+const MAX_BATCH_BYTES: usize = 1 << 31;
+
 /// N copies of one environment stepped together.
 #[pyclass(name = "VecEnv", module = "agir._agir")]
 pub struct PyVecEnv {
@@ -163,8 +166,18 @@ impl PyVecEnv {
         }
         let spec = spec_of(id, params_json)?;
         let entry = agir_envs::lookup(id).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let first = make(&spec).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let obs_len = first.observation_space().len();
+        if num_envs.saturating_mul(obs_len) > MAX_BATCH_BYTES {
+            return Err(PyValueError::new_err(format!(
+                "{num_envs} copies of {obs_len} observation elements would take more than {} MiB \
+                 per batch: use fewer copies or smaller observations",
+                MAX_BATCH_BYTES >> 20
+            )));
+        }
         let mut envs = Vec::with_capacity(num_envs);
-        for _ in 0..num_envs {
+        envs.push(first);
+        for _ in 1..num_envs {
             envs.push(make(&spec).map_err(|e| PyValueError::new_err(e.to_string()))?);
         }
         let n_actions = envs[0].action_space().cardinality().unwrap_or(0);
@@ -280,7 +293,7 @@ impl PyVecEnv {
             )));
         }
         for (i, (&a, slot)) in given.iter().zip(self.actions.iter_mut()).enumerate() {
-            *slot = crate::env::check_action(a, self.n_actions)
+            *slot = crate::env::check_action(i128::from(a), self.n_actions)
                 .map_err(|e| PyValueError::new_err(format!("environment {i}: {e}")))?;
         }
         let (vectors, acts) = (&mut self.vectors, &self.actions);

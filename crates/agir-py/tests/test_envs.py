@@ -126,8 +126,9 @@ def test_seeding_reproduces_trajectories_and_matches_copy_zero_of_a_vector():
 
     env = gym.make("agir/MiniGrid-MultiRoom-N4-S5-v0")
     first = rollout(env, 11)
-    assert (rollout(env, 11) == first).all()
-    assert not (rollout(env, 12) == first).all()
+    again, other = rollout(env, 11), rollout(env, 12)
+    assert again.shape == first.shape and (again == first).all()
+    assert other.shape != first.shape or not (other == first).all()
     # reset(seed=S) starts the level a 1-copy vector seeded with S starts.
     vec = agir.AgirVectorEnv("MiniGrid-MultiRoom-N4-S5-v0", num_envs=1)
     vobs, _ = vec.reset(seed=11)
@@ -201,6 +202,11 @@ def test_frames_are_agir_renders():
     assert (frame == env.unwrapped.get_frame(highlight=True, tile_size=32)).all()
     pov = env.unwrapped.get_frame(tile_size=10, agent_pov=True)
     assert pov.shape == (70, 70, 3)
+    # Gymnasium's render-mode wrappers see the class's metadata.
+    frames = gym.make("agir/MiniGrid-Empty-5x5-v0", render_mode="rgb_array_list")
+    frames.reset(seed=0)
+    frames.step(2)
+    assert len(frames.render()) == 2
     fetch = gym.make("agir/MiniGrid-FetchAttr-10x10-N10-v0", render_mode="rgb_array")
     fetch.reset(seed=0)
     assert fetch.render().shape == (12 * 32, 12 * 32, 3)
@@ -213,6 +219,18 @@ def test_bad_input_raises_clear_python_errors():
         gym.make("agir/MiniGrid-DoorKey-8x9-v0")
     with pytest.raises(ValueError, match="reward_less"):
         agir.make("MiniGrid-Empty-5x5-v0", reward_less=True)
+    # Sizes that would not fit in memory are refused, not allocated.
+    with pytest.raises(ValueError, match="frames"):
+        agir.make("ForbiddenRooms-v0", frames=10**12)
+    with pytest.raises(ValueError, match="tokens"):
+        agir.make("TextWorld-v0", tokens=10**12)
+    with pytest.raises(ValueError, match="tile_size"):
+        agir.make("ForbiddenRooms-v0", size=255).get_frame(tile_size=256)
+    with pytest.raises(ValueError, match="tile_size"):
+        agir.make("MiniGrid-Empty-5x5-v0").get_frame(tile_size=-1)
+    with pytest.raises(ValueError, match="finite"):
+        agir.make("ForbiddenRooms-v0", max_steps=float("nan"))
+    assert agir.make("ForbiddenRooms-v0", zones=np.int64(2)).action_space.n == 6
     env = agir.make("MiniGrid-Empty-5x5-v0")
     with pytest.raises(RuntimeError, match="reset"):
         env.step(0)
@@ -221,6 +239,8 @@ def test_bad_input_raises_clear_python_errors():
         env.step(7)
     with pytest.raises(ValueError, match="outside the action space"):
         env.step(-1)
+    with pytest.raises(ValueError, match="outside the action space"):
+        env.step(2**70)
     with pytest.raises(TypeError, match="integer"):
         env.step(1.5)
     with pytest.raises(TypeError, match="integer"):

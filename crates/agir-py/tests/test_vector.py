@@ -100,6 +100,22 @@ def test_fetch_attr_vectors():
     assert envs.observation_space.contains(obs)
 
 
+def test_the_step_that_only_resets_a_copy_has_no_feedback_and_any_integer_array_is_taken():
+    envs = agir.AgirVectorEnv(ID, num_envs=4)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    checked = False
+    ended = np.zeros(4, dtype=bool)
+    for _ in range(2000):
+        # Strided and unsigned arrays are integers too.
+        actions = rng.integers(0, 7, 8).astype(np.uint8)[::2]
+        _, _, te, tr, info = envs.step(actions)
+        assert (info["_rejected"] == ~ended).all() and (info["_effective"] == ~ended).all()
+        checked |= bool(ended.any())
+        ended = te | tr
+    assert checked, "no episode ended in 2000 steps"
+
+
 def test_bad_input_raises_clear_python_errors():
     with pytest.raises(ValueError, match="num_envs"):
         agir.AgirVectorEnv(ID, num_envs=0)
@@ -113,6 +129,10 @@ def test_bad_input_raises_clear_python_errors():
         envs.step(np.array([0, 0, 0]))
     with pytest.raises(ValueError, match="environment 1"):
         envs.step(np.array([0, 9]))
+    with pytest.raises(ValueError, match="environment 0"):
+        envs.step(np.array([2**63 + 1, 0], dtype=np.uint64))
+    with pytest.raises(ValueError, match="MiB"):
+        agir.AgirVectorEnv("ForbiddenRooms-v0", num_envs=65536, frames=256)
     with pytest.raises(TypeError, match="integers"):
         envs.step(np.array([0.5, 1.0]))
     with pytest.raises(ValueError, match="one seed"):

@@ -70,6 +70,10 @@ impl Default for TextEnvConfig {
     }
 }
 
+/// The most tokens kept of each text (the thesis keeps 64; a game's longest text is a few
+/// hundred words).
+pub const MAX_TOKENS: usize = 1 << 16;
+
 /// The texts of an observation, in order.
 pub const FIELDS: [&str; 3] = ["feedback", "description", "inventory"];
 
@@ -110,10 +114,11 @@ impl TextEnv {
         vocab: Arc<Vocabulary>,
         cfg: TextEnvConfig,
     ) -> Result<TextEnv, TextEnvError> {
-        if cfg.tokens == 0 {
-            return Err(TextEnvError::Config(
-                "tokens must be > 0: each text needs at least one token".into(),
-            ));
+        if cfg.tokens == 0 || cfg.tokens > MAX_TOKENS {
+            return Err(TextEnvError::Config(format!(
+                "tokens must be from 1 to {MAX_TOKENS} (tokens kept of each text), got {}",
+                cfg.tokens
+            )));
         }
         if cfg.max_steps == 0 {
             return Err(TextEnvError::Config("max_steps must be > 0".into()));

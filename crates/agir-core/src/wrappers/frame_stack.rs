@@ -11,13 +11,16 @@ pub struct FrameStack<E: Env> {
     stack: Vec<E::Obs>,
 }
 
+/// The most frames a stack holds (the thesis stacks 3 or 4).
+pub const MAX_FRAMES: usize = 256;
+
 impl<E: Env> FrameStack<E> {
     /// Stacks the last `k >= 1` observations of `inner`.
     pub fn new(inner: E, k: usize) -> Result<Self, SpaceError> {
-        if k == 0 {
-            return Err(SpaceError::Invalid(
-                "a frame stack needs k >= 1 frames".into(),
-            ));
+        if k == 0 || k > MAX_FRAMES {
+            return Err(SpaceError::Invalid(format!(
+                "a frame stack needs from 1 to {MAX_FRAMES} frames, got {k}"
+            )));
         }
         let frame = inner.observation_space().len();
         Ok(FrameStack {

@@ -47,6 +47,24 @@ class Actions(enum.IntEnum):
     done = 6
 
 
+def params_json(params: dict) -> str:
+    """Keyword parameters as the JSON the Rust side reads; numpy scalars are accepted, a
+    non-finite number or a value JSON cannot hold is refused naming its parameter."""
+    clean = {}
+    for key, value in params.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        if isinstance(value, float) and not np.isfinite(value):
+            raise ValueError(f"parameter {key}: {value!r} is not a finite number")
+        try:
+            json.dumps(value)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"parameter {key}: {type(value).__name__} {value!r} is not a "
+                            "number, string, boolean or list of them") from e
+        clean[key] = value
+    return json.dumps(clean)
+
+
 def _family_of(env_id: str) -> str:
     for entry_id, family, _description, _params in _agir.registered():
         if entry_id == env_id:
@@ -73,7 +91,7 @@ class AgirEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
     def __init__(self, env_id: str, render_mode: str | None = None, **params: Any):
-        self._init_with(_agir.Env(env_id, json.dumps(params)), render_mode, params)
+        self._init_with(_agir.Env(env_id, params_json(params)), render_mode, params)
 
     def _init_with(self, raw, render_mode: str | None, params: dict) -> None:
         self._env = raw
@@ -156,6 +174,8 @@ class AgirEnv(gym.Env):
     def get_frame(self, highlight: bool = True, tile_size: int = 32, agent_pov: bool = False):
         """An RGB frame ``(height, width, 3)`` uint8: the whole level, the agent's view
         highlighted, or (``agent_pov``) what the agent sees; the frames of ``agir render``."""
+        if isinstance(tile_size, bool) or not isinstance(tile_size, (int, np.integer)) or tile_size < 1:
+            raise ValueError(f"tile_size must be a positive integer of pixels, got {tile_size!r}")
         rgb, h, w = self._env.frame(bool(highlight), int(tile_size), bool(agent_pov))
         return rgb.reshape(h, w, 3)
 
@@ -380,7 +400,8 @@ class TextWorldEnv(AgirEnv):
     ``info`` holds ``admissible_commands``, ``action_mask``, ``description``, ``inventory``,
     ``score``, ``max_score`` and ``won``. Parameters: ``game`` (a tw-make game file) or the
     generator's (``world_size``, ``nb_objects``, ``quest_length``, ``game_seed``...),
-    ``actions``, ``reward``, ``tokens``, ``max_steps``."""
+    ``actions``, ``reward``, ``max_steps`` (``tokens`` sizes the token observation agir's
+    learners read; the Python observation is the text)."""
 
     metadata = {"render_modes": ["ansi", "human"], "render_fps": 4}
 

@@ -11,6 +11,14 @@ NAMESPACE = "agir"
 # Families whose copies the native vector environment steps.
 _VECTOR_FAMILIES = {"grid", "forbidden_rooms", "fetch_attr"}
 
+# The class of each family (the entry point, so that Gymnasium reads its metadata).
+_CLASSES = {
+    "grid": "agir.envs:MiniGridEnv",
+    "forbidden_rooms": "agir.envs:ForbiddenRoomsEnv",
+    "fetch_attr": "agir.envs:FetchAttrEnv",
+    "text": "agir.envs:TextWorldEnv",
+}
+
 
 def environment_ids() -> list[str]:
     """Every registered agir id, without the namespace (``agir envs`` lists the same)."""
@@ -25,7 +33,7 @@ def register_envs() -> None:
             continue
         gymnasium.register(
             id=full,
-            entry_point="agir.envs:make",
+            entry_point=_CLASSES[family],
             vector_entry_point=(
                 "agir.vector:AgirVectorEnv" if family in _VECTOR_FAMILIES else None
             ),

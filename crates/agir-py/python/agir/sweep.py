@@ -37,6 +37,9 @@ def _request(experiment: str, **options: Any) -> str:
     for key, value in options.items():
         if value is None:
             continue
+        if key == "out":
+            # Every node must read the same path: a relative one would be each worker's own.
+            value = os.path.abspath(value)
         if key == "methods" and isinstance(value, str):
             value = [m for m in value.split(",") if m]
         request[key] = value
@@ -105,7 +108,8 @@ def run(
         ray.init(address=address, **(ray_init or {}))
         started_here = True
     try:
-        task = ray.remote(num_cpus=cpus_per_run, max_retries=0)(_train_one)
+        # max_calls=1: each run in a fresh worker process of its own.
+        task = ray.remote(num_cpus=cpus_per_run, max_retries=0, max_calls=1)(_train_one)
         pending = {task.remote(request, command, i, gather): i for i in todo}
         failures = []
         while pending:
@@ -162,7 +166,7 @@ def main(argv: Iterable[str] | None = None) -> int:
             cpus_per_run=args.cpus_per_run,
             **options,
         )
-    except (ValueError, RuntimeError) as e:
+    except (ValueError, RuntimeError, ConnectionError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
     for line in lines:

@@ -14,7 +14,6 @@ not depend on ``threads``.
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Any
 
@@ -24,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from agir import _agir
-from agir.envs import make
+from agir.envs import make, params_json
 
 
 class AgirVectorEnv(VectorEnv):
@@ -42,8 +41,11 @@ class AgirVectorEnv(VectorEnv):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if threads is None:
-            threads = max(1, min(int(num_envs), os.cpu_count() or 1))
-        self._vec = _agir.VecEnv(env_id, json.dumps(params), int(num_envs), int(threads))
+            cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+            threads = max(1, min(int(num_envs), cores or 1))
+        elif isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+            raise ValueError(f"threads must be a positive integer, got {threads!r}")
+        self._vec = _agir.VecEnv(env_id, params_json(params), int(num_envs), int(threads))
         # One copy made in Python gives the single spaces (and renders copy 0's frames).
         self._single = make(env_id, render_mode="rgb_array" if render_mode else None, **params)
         self.env_id = self._vec.id
@@ -51,11 +53,7 @@ class AgirVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.threads = int(threads)
         self.render_mode = render_mode
-        self.metadata = {
-            "autoreset_mode": AutoresetMode.NEXT_STEP,
-            "render_modes": ["rgb_array"],
-            "render_fps": 10,
-        }
+        self.metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
         self.single_observation_space = self._single.observation_space
         self.single_action_space = self._single.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -63,6 +61,8 @@ class AgirVectorEnv(VectorEnv):
         self._obs_shape = tuple(self._vec.obs_shape)
         self._base: int | None = None
         self._resets = 0
+        # Copies whose episode ended on the last step: the next step only resets them.
+        self._ended = np.zeros(self.num_envs, dtype=bool)
 
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         if isinstance(seed, (list, tuple)):
@@ -82,7 +82,9 @@ class AgirVectorEnv(VectorEnv):
             raise ValueError(f"seed must be from 0 to 2**64 - 1, got {seed}")
         else:
             self._base, self._resets = int(seed), 0
+        super().reset(seed=int(seed))
         out = self._vec.reset(int(seed))
+        self._ended = np.zeros(self.num_envs, dtype=bool)
         obs, _rew, _term, _trunc, info = self._unpack(out, with_feedback=False)
         return obs, info
 
@@ -97,8 +99,23 @@ class AgirVectorEnv(VectorEnv):
             raise TypeError(
                 f"actions must be integers of {self.single_action_space}, got dtype {actions.dtype}"
             )
-        out = self._vec.step(actions.astype(np.int64, copy=False))
-        return self._unpack(out, with_feedback=True)
+        n = self.single_action_space.n
+        bad = np.flatnonzero((actions < 0) | (actions >= n))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(
+                f"environment {i}: action {actions[i]} is outside the action space "
+                f"Discrete({n}): give integers from 0 to {n - 1}"
+            )
+        resetting = self._ended
+        out = self._vec.step(np.ascontiguousarray(actions, dtype=np.int64))
+        obs, rewards, terminated, truncated, info = self._unpack(out, with_feedback=True)
+        if resetting.any():
+            # A copy that only reset has no feedback this step (Gymnasium's `_key` masks).
+            for key in ("_rejected", "_effective"):
+                info[key] = ~resetting
+        self._ended = terminated | truncated
+        return obs, rewards, terminated, truncated, info
 
     def _unpack(self, out, with_feedback: bool):
         batch, extras, rewards, terminated, truncated, rejected, effective, mask = out
