@@ -2,8 +2,13 @@
 conformance traces through the Python API, seeding, feedback, and errors."""
 
 import gzip
+import importlib.util
 import json
+import os
 import warnings
+
+# render_mode="human" opens no window during the tests.
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import gymnasium as gym
 import numpy as np
@@ -31,7 +36,8 @@ def test_check_env_passes(env_id):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the checker's warnings are failures too
         check_env(env, skip_render_check=True)
-    if env.metadata["render_modes"][0] == "rgb_array":
+    # The full check renders in every mode, "human" included, which needs pygame.
+    if env.metadata["render_modes"][0] == "rgb_array" and importlib.util.find_spec("pygame"):
         rendered = gym.make(f"agir/{env_id}", render_mode="rgb_array").unwrapped
         with warnings.catch_warnings():
             warnings.simplefilter("error")
