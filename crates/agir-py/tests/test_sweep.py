@@ -91,3 +91,16 @@ def test_a_ray_sweep_writes_the_summary_agir_repro_writes(tmp_path):
     ours = json.loads((out / "summary.json").read_text())
     theirs = json.loads((sequential / "summary.json").read_text())
     assert _comparable(ours) == _comparable(theirs)
+    # Without a shared file system: runs train in each worker's own directory and come back
+    # to the driver as archives; the same summary.
+    gathered = tmp_path / "gathered"
+    agir.sweep.run(
+        "dowham",
+        out=str(gathered),
+        gather=True,
+        ray_init=dict(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1",
+                      log_to_driver=False),
+        **OPTIONS,
+    )
+    assert (gathered / "none" / "seed1" / "metrics.csv").exists()
+    assert _comparable(json.loads((gathered / "summary.json").read_text())) == _comparable(ours)

@@ -15,8 +15,9 @@ From the command line::
 
 or from Python, ``agir.sweep.run("dowham", methods=["count", "none"], seeds=2,
 out="runs/sweep")``. Run directories must be on a path every node sees (a shared file system);
-with ``gather=True`` each task instead trains into its node's local copy of ``out`` and sends its
-run directory back to the driver, which unpacks it under ``out`` before the report.
+with ``gather=True`` each task instead trains in a temporary directory of its node and sends its
+run directory back to the driver, which unpacks it under ``out`` before the report (a run
+stopped midway then starts again from its beginning: checkpoints stay on the node).
 """
 
 from __future__ import annotations
@@ -25,8 +26,10 @@ import argparse
 import io
 import json
 import os
+import shutil
 import sys
 import tarfile
+import tempfile
 from typing import Any, Iterable
 
 from agir import _agir
@@ -59,16 +62,25 @@ def _command(experiment: str, options: dict) -> str:
 
 
 def _train_one(request: str, command: str, index: int, gather: bool):
-    """The body of one Ray task: trains run ``index`` in this process."""
-    sweep = _agir.Sweep(request, command)
-    sweep.train(index)
+    """The body of one Ray task: trains run ``index`` in this process. With ``gather`` the run
+    trains in a directory of this node's own (``out`` may not exist here) and comes back to the
+    driver as a gzipped tar of its run directory."""
     if not gather:
+        _agir.Sweep(request, command).train(index)
         return None
-    method, seed, directory = sweep.runs()[index]
-    buffer = io.BytesIO()
-    with tarfile.open(fileobj=buffer, mode="w:gz") as tar:
-        tar.add(directory, arcname=os.path.relpath(directory, sweep.out))
-    return buffer.getvalue()
+    staging = tempfile.mkdtemp(prefix="agir-sweep-")
+    try:
+        local = json.loads(request)
+        local["out"] = staging
+        sweep = _agir.Sweep(json.dumps(local), command)
+        sweep.train(index)
+        _method, _seed, directory = sweep.runs()[index]
+        buffer = io.BytesIO()
+        with tarfile.open(fileobj=buffer, mode="w:gz") as tar:
+            tar.add(directory, arcname=os.path.relpath(directory, staging))
+        return buffer.getvalue()
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def _unpack(archive: bytes, out: str) -> None:
