@@ -218,6 +218,67 @@ def test_frames_are_agir_renders():
     assert fetch.render().shape == (12 * 32, 12 * 32, 3)
 
 
+def _read_png(path):
+    """An 8-bit RGB PNG as a (height, width, 3) array (zlib and the five row filters)."""
+    import struct
+    import zlib
+
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, width, height = 8, b"", 0, 0
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos : pos + 4])
+        kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
+        if kind == b"IHDR":
+            width, height, depth, colour = struct.unpack(">IIBB", body[:10])
+            assert (depth, colour) == (8, 2), "8-bit RGB"
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + length
+    raw = zlib.decompress(idat)
+    stride = 3 * width
+    rows = np.zeros((height, stride), dtype=np.int64)
+    for y in range(height):
+        f, line = raw[y * (stride + 1)], np.frombuffer(raw, np.uint8, stride, y * (stride + 1) + 1)
+        up = rows[y - 1] if y else np.zeros(stride, dtype=np.int64)
+        out = line.astype(np.int64)
+        if f == 2:
+            out = (out + up) % 256
+        elif f in (1, 3, 4):
+            for x in range(stride):
+                a = out[x - 3] if x >= 3 else 0
+                b, c = up[x], (up[x - 3] if x >= 3 else 0)
+                if f == 1:
+                    pred = a
+                elif f == 3:
+                    pred = (a + b) // 2
+                else:
+                    p = a + b - c
+                    pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                    pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                out[x] = (out[x] + pred) % 256
+        rows[y] = out
+    return rows.astype(np.uint8).reshape(height, width, 3)
+
+
+def test_rgb_frames_are_the_frames_agir_render_writes(tmp_path):
+    binary = os.environ.get("AGIR_BIN")
+    if not binary or not os.path.exists(binary):
+        pytest.skip("no agir binary: set AGIR_BIN to target/<profile>/agir")
+    import subprocess
+
+    for env_id, seed in [("MiniGrid-DoorKey-8x8-v0", 3), ("MiniGrid-KeyCorridorS3R3-v0", 1)]:
+        png = tmp_path / f"{env_id}.png"
+        subprocess.run(
+            [binary, "render", env_id, "--seed", str(seed), "--out", str(png), "--tile", "8"],
+            check=True,
+            capture_output=True,
+        )
+        env = gym.make(f"agir/{env_id}", render_mode="rgb_array", tile_size=8)
+        env.reset(seed=seed)
+        assert (env.render() == _read_png(png)).all(), env_id
+
+
 def test_bad_input_raises_clear_python_errors():
     with pytest.raises(ValueError, match="MiniGrid-DoorKey-8x8-v0"):
         agir.make("MiniGrid-DoorKey-8x9-v0")
