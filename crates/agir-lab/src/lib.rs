@@ -11,11 +11,14 @@
 //!   evaluation of a run;
 //! - [`envs`]: the environments each algorithm's config names, built from the registry (the
 //!   rewardless option and AMIGo's goal-setting wrapper included);
+//! - [`analyse`]: `agir analyse`: what IMPALA runs explored, and their bonuses along a
+//!   scripted path;
 //! - [`run_dir`]: run directories (a new run refuses a directory that holds one; a resumed run
 //!   must have the config it was started with) and atomic result files.
 #![deny(missing_docs)]
 
 pub mod algorithms;
+pub mod analyse;
 pub mod envs;
 mod error;
 pub mod experiments;
