@@ -1,6 +1,6 @@
 //! One environment of any registered id, for the Python package's Gymnasium classes.
 
-use agir_core::{Env, Step};
+use agir_core::{Env, ObservationSpace, Step};
 use agir_envs::{make, AnyEnv, EnvSpec, Family};
 use agir_grid::GridWorld;
 use numpy::{PyArray1, PyArrayMethods};
@@ -8,6 +8,25 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString};
+
+/// Runs `$body` with `$e` bound to the environment of any family whose observations are bytes
+/// (`$text` for a text game, whose observations are token ids).
+macro_rules! with_env {
+    ($env:expr, $e:ident => $body:expr, $g:ident => $text:expr) => {
+        match $env {
+            AnyEnv::Grid($e) => $body,
+            AnyEnv::Rewardless($e) => $body,
+            AnyEnv::ForbiddenRooms($e) => $body,
+            AnyEnv::FetchAttr($e) => $body,
+            AnyEnv::Text($g) => $text,
+        }
+    };
+}
+
+/// Fills `mask` where the environment knows its available actions before acting.
+fn known_mask(env: &AnyEnv, mask: &mut [bool]) -> bool {
+    with_env!(env, e => e.action_mask(mask), g => g.env.action_mask(mask))
+}
 
 /// The family names the Python side dispatches on.
 pub fn family_name(f: Family) -> &'static str {
@@ -54,6 +73,9 @@ pub struct PyEnv {
     id: String,
     family: Family,
     env: AnyEnv,
+    /// The observation space (fixed for an environment), kept so that stepping allocates it
+    /// no more.
+    space: ObservationSpace,
     obs: Vec<u8>,
     tokens: Vec<u32>,
     n_actions: u64,
@@ -70,23 +92,18 @@ impl PyEnv {
         let n_actions = env.action_space().cardinality().ok_or_else(|| {
             PyValueError::new_err(format!("{id}: only discrete action spaces are exposed"))
         })?;
-        let len = env.observation_space().len();
+        let space = env.observation_space();
+        let len = space.len();
         let (obs, tokens) = match family {
             Family::Text => (Vec::new(), vec![0; len]),
             _ => (vec![0; len], Vec::new()),
         };
-        let mut probe = vec![false; n_actions as usize];
-        let masked = match &env {
-            AnyEnv::Grid(e) => e.action_mask(&mut probe),
-            AnyEnv::Rewardless(e) => e.action_mask(&mut probe),
-            AnyEnv::ForbiddenRooms(e) => e.action_mask(&mut probe),
-            AnyEnv::FetchAttr(e) => e.action_mask(&mut probe),
-            AnyEnv::Text(g) => g.env.action_mask(&mut probe),
-        };
+        let masked = known_mask(&env, &mut vec![false; n_actions as usize]);
         Ok(PyEnv {
             id,
             family,
             env,
+            space,
             obs,
             tokens,
             n_actions,
@@ -111,13 +128,9 @@ impl PyEnv {
     }
 
     fn step_raw(&mut self, action: u32) -> PyResult<Step> {
-        let r = match &mut self.env {
-            AnyEnv::Grid(e) => e.step(&action, &mut self.obs),
-            AnyEnv::Rewardless(e) => e.step(&action, &mut self.obs),
-            AnyEnv::ForbiddenRooms(e) => e.step(&action, &mut self.obs),
-            AnyEnv::FetchAttr(e) => e.step(&action, &mut self.obs),
-            AnyEnv::Text(g) => g.env.step(&action, &mut self.tokens),
-        };
+        let r = with_env!(&mut self.env,
+            e => e.step(&action, &mut self.obs),
+            g => g.env.step(&action, &mut self.tokens));
         r.map_err(|e| PyValueError::new_err(format!("{}: {e}", self.id)))
     }
 
@@ -146,11 +159,10 @@ impl PyEnv {
                 d.set_item(intern!(py, "mission"), cached)?;
                 Ok(d.into_any())
             }
-            AnyEnv::ForbiddenRooms(e) => shaped(&self.obs, &e.observation_space().shape),
+            AnyEnv::ForbiddenRooms(_) => shaped(&self.obs, &self.space.shape),
             AnyEnv::FetchAttr(e) => {
-                let space = e.observation_space();
                 let d = PyDict::new(py);
-                for part in &space.parts {
+                for part in &self.space.parts {
                     let key = if part.name == "mission" {
                         "mission_tokens"
                     } else {
@@ -189,14 +201,7 @@ impl PyEnv {
             return None;
         }
         let mut mask = vec![false; self.n_actions as usize];
-        let known = match &self.env {
-            AnyEnv::Grid(e) => e.action_mask(&mut mask),
-            AnyEnv::Rewardless(e) => e.action_mask(&mut mask),
-            AnyEnv::ForbiddenRooms(e) => e.action_mask(&mut mask),
-            AnyEnv::FetchAttr(e) => e.action_mask(&mut mask),
-            AnyEnv::Text(g) => g.env.action_mask(&mut mask),
-        };
-        known.then(|| PyArray1::from_vec(py, mask))
+        known_mask(&self.env, &mut mask).then(|| PyArray1::from_vec(py, mask))
     }
 }
 
@@ -253,14 +258,13 @@ impl PyEnv {
     /// The shape of the raw observation buffer (image families: the image, then any token part).
     #[getter]
     fn obs_shape(&self) -> Vec<usize> {
-        self.env.observation_space().shape
+        self.space.shape.clone()
     }
 
     /// Named parts of the observation as `(name, offset, shape)`.
     #[getter]
     fn obs_parts(&self) -> Vec<(String, usize, Vec<usize>)> {
-        self.env
-            .observation_space()
+        self.space
             .parts
             .iter()
             .map(|p| (p.name.to_string(), p.offset, p.shape.clone()))
@@ -269,13 +273,9 @@ impl PyEnv {
 
     /// Starts the episode of `seed` and returns its first observation.
     fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
-        match &mut self.env {
-            AnyEnv::Grid(e) => e.reset(seed, &mut self.obs),
-            AnyEnv::Rewardless(e) => e.reset(seed, &mut self.obs),
-            AnyEnv::ForbiddenRooms(e) => e.reset(seed, &mut self.obs),
-            AnyEnv::FetchAttr(e) => e.reset(seed, &mut self.obs),
-            AnyEnv::Text(g) => g.env.reset(seed, &mut self.tokens),
-        }
+        with_env!(&mut self.env,
+            e => e.reset(seed, &mut self.obs),
+            g => g.env.reset(seed, &mut self.tokens));
         self.started = true;
         self.done = false;
         self.observation(py)

@@ -72,6 +72,8 @@ pub struct PyVecEnv {
     obs_shape: Vec<usize>,
     actions: Vec<u32>,
     mask: Vec<bool>,
+    /// Whether the environment knows its available actions before acting (decided once).
+    masked: bool,
     /// Each copy's mission as a Python string, rebuilt only when it changes.
     missions: Vec<Option<(String, Py<PyString>)>>,
     started: bool,
@@ -97,27 +99,23 @@ impl PyVecEnv {
 
     /// Grid families: `(directions, missions)`; FetchAttr: `missions`; else `None`.
     fn extras<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        if let Vectors::FetchAttr(v) = &self.vectors {
-            let missions: Vec<String> = v.envs().iter().map(|e| e.mission().text.clone()).collect();
-            return Ok(PyTuple::new(py, missions)?.into_any());
-        }
         if matches!(self.vectors, Vectors::ForbiddenRooms(_)) {
             return Ok(py.None().into_bound(py));
         }
         let mut dirs = Vec::with_capacity(self.n);
         for i in 0..self.n {
-            let w = self
-                .vectors
-                .world(i)
-                .ok_or_else(|| PyRuntimeError::new_err("a copy has no grid world"))?;
-            dirs.push(i64::from(w.agent_dir));
-            let stale = match &self.missions[i] {
-                Some((text, _)) => text != &w.mission,
-                None => true,
+            let mission = match &self.vectors {
+                Vectors::FetchAttr(v) => v.envs()[i].mission().text.as_str(),
+                vectors => {
+                    let w = vectors
+                        .world(i)
+                        .ok_or_else(|| PyRuntimeError::new_err("a copy has no grid world"))?;
+                    dirs.push(i64::from(w.agent_dir));
+                    w.mission.as_str()
+                }
             };
-            if stale {
-                self.missions[i] =
-                    Some((w.mission.clone(), PyString::new(py, &w.mission).unbind()));
+            if !matches!(&self.missions[i], Some((text, _)) if text == mission) {
+                self.missions[i] = Some((mission.to_string(), PyString::new(py, mission).unbind()));
             }
         }
         let missions = PyTuple::new(
@@ -126,6 +124,9 @@ impl PyVecEnv {
                 .iter()
                 .map(|m| m.as_ref().map(|(_, s)| s.clone_ref(py))),
         )?;
+        if matches!(self.vectors, Vectors::FetchAttr(_)) {
+            return Ok(missions.into_any());
+        }
         Ok((PyArray1::from_vec(py, dirs), missions)
             .into_pyobject(py)?
             .into_any())
@@ -133,17 +134,15 @@ impl PyVecEnv {
 
     /// `[N, actions]` availability where the environment knows it before acting, else `None`.
     fn masks<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
-        let k = self.n_actions as usize;
-        let known = each!(&self.vectors, v => {
-            let mut known = true;
-            for (i, e) in v.envs().iter().enumerate() {
-                known &= e.action_mask(&mut self.mask[i * k..(i + 1) * k]);
-            }
-            known
-        });
-        if !known {
+        if !self.masked {
             return Ok(None);
         }
+        let k = self.n_actions as usize;
+        each!(&self.vectors, v => {
+            for (e, row) in v.envs().iter().zip(self.mask.chunks_exact_mut(k)) {
+                e.action_mask(row);
+            }
+        });
         let m = PyArray1::from_slice(py, &self.mask).reshape([self.n, k])?;
         Ok(Some(m.into_any()))
     }
@@ -213,7 +212,10 @@ impl PyVecEnv {
                 )));
             }
         };
+        let mut probe = vec![false; n_actions as usize];
+        let masked = each!(&vectors, v => v.envs()[0].action_mask(&mut probe));
         Ok(PyVecEnv {
+            masked,
             id: entry.id.to_string(),
             family: entry.family,
             vectors,

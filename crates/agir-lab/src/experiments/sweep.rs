@@ -164,10 +164,7 @@ impl Sweep {
 
     /// Every run, in the experiment's order (method-major).
     pub fn runs(&self) -> Result<Vec<SweepRun>, LabError> {
-        match self {
-            Sweep::Dowham(x) => runs_of(x),
-            Sweep::Higher(x) => runs_of(x),
-        }
+        Ok(self.status()?.into_iter().map(|(r, _)| r).collect())
     }
 
     /// Trains run `index` of [`Sweep::runs`] into its directory, or resumes it from its
@@ -193,9 +190,8 @@ impl Sweep {
     /// is refused (it would be trained here).
     pub fn report(&self) -> Result<Vec<String>, LabError> {
         let unfinished: Vec<String> = self
-            .runs()?
+            .status()?
             .into_iter()
-            .zip(self.finished()?)
             .filter(|(_, done)| !done)
             .map(|(r, _)| format!("{} seed {}", r.method, r.seed))
             .collect();
@@ -213,38 +209,38 @@ impl Sweep {
 
     /// Whether each run has trained its whole budget.
     pub fn finished(&self) -> Result<Vec<bool>, LabError> {
-        match self {
-            Sweep::Dowham(x) => Ok(x
-                .runs()?
-                .iter()
+        Ok(self.status()?.into_iter().map(|(_, done)| done).collect())
+    }
+
+    /// Every run with whether it has trained its whole budget, from one pass over the runs.
+    fn status(&self) -> Result<Vec<(SweepRun, bool)>, LabError> {
+        fn of<X: Experiment>(
+            x: &X,
+            done: impl Fn(&super::RunSpec<X::Config>, &str) -> bool,
+        ) -> Result<Vec<(SweepRun, bool)>, LabError> {
+            Ok(x.runs()?
+                .into_iter()
                 .map(|r| {
-                    super::status::RunStatus::read(
-                        &x.method_key(r.method),
-                        r.seed,
-                        &r.dir,
-                        r.config.total_frames,
+                    let method = x.method_key(r.method);
+                    let finished = done(&r, &method);
+                    (
+                        SweepRun {
+                            method,
+                            seed: r.seed,
+                            dir: r.dir,
+                        },
+                        finished,
                     )
-                    .done()
                 })
-                .collect()),
-            Sweep::Higher(x) => Ok(x
-                .runs()?
-                .iter()
-                .map(|r| higher::finished(&r.dir, r.config.total_frames))
-                .collect()),
+                .collect())
+        }
+        match self {
+            Sweep::Dowham(x) => of(x, |r, method| {
+                super::status::RunStatus::read(method, r.seed, &r.dir, r.config.total_frames).done()
+            }),
+            Sweep::Higher(x) => of(x, |r, _| higher::finished(&r.dir, r.config.total_frames)),
         }
     }
-}
-
-fn runs_of<X: Experiment>(x: &X) -> Result<Vec<SweepRun>, LabError> {
-    Ok(x.runs()?
-        .into_iter()
-        .map(|r| SweepRun {
-            method: x.method_key(r.method),
-            seed: r.seed,
-            dir: r.dir,
-        })
-        .collect())
 }
 
 fn nth_run<X: Experiment>(x: &X, index: usize) -> Result<super::RunSpec<X::Config>, LabError> {
