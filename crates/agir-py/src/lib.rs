@@ -44,6 +44,15 @@ fn registered() -> Vec<(String, String, String, Vec<String>)> {
         .collect()
 }
 
+/// The family of `id` (an alias or an id without `MiniGrid-` works too); an unknown id is a
+/// `ValueError` naming the closest ones.
+#[pyfunction]
+fn family_of(id: &str) -> PyResult<&'static str> {
+    agir_envs::lookup(id)
+        .map(|e| env::family_name(e.family))
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+}
+
 /// The MiniGrid conformance traces shipped with agir, as `(file name, gzipped JSON bytes)`.
 #[pyfunction]
 fn conformance_traces() -> Vec<(String, Vec<u8>)> {
@@ -61,6 +70,7 @@ fn _agir(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sweep::PySweep>()?;
     m.add_function(wrap_pyfunction!(episode_seed, m)?)?;
     m.add_function(wrap_pyfunction!(registered, m)?)?;
+    m.add_function(wrap_pyfunction!(family_of, m)?)?;
     m.add_function(wrap_pyfunction!(conformance_traces, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -65,22 +65,9 @@ def params_json(params: dict) -> str:
     return json.dumps(clean)
 
 
-def _family_of(env_id: str) -> str:
-    for entry_id, family, _description, _params in _agir.registered():
-        if entry_id == env_id:
-            return family
-    # Aliases and ids without the MiniGrid- prefix: the Rust registry resolves them.
-    return _agir.Env(env_id, "{}").family
-
-
 def make(env_id: str, render_mode: str | None = None, **params: Any) -> "AgirEnv":
     """The agir environment ``env_id`` with its parameters (``agir envs`` lists both)."""
-    cls = {
-        "grid": MiniGridEnv,
-        "forbidden_rooms": ForbiddenRoomsEnv,
-        "fetch_attr": FetchAttrEnv,
-        "text": TextWorldEnv,
-    }[_family_of(env_id)]
+    cls = FAMILY_CLASSES[_agir.family_of(env_id)]
     return cls(env_id, render_mode=render_mode, **params)
 
 
@@ -452,3 +439,12 @@ class TextWorldEnv(AgirEnv):
         if self.render_mode == "human":
             print(self._last)
         return None
+
+
+#: The Gymnasium class of each environment family.
+FAMILY_CLASSES = {
+    "grid": MiniGridEnv,
+    "forbidden_rooms": ForbiddenRoomsEnv,
+    "fetch_attr": FetchAttrEnv,
+    "text": TextWorldEnv,
+}

@@ -5,19 +5,12 @@ from __future__ import annotations
 import gymnasium
 
 from agir import _agir
+from agir.envs import FAMILY_CLASSES
 
 NAMESPACE = "agir"
 
 # Families whose copies the native vector environment steps.
 _VECTOR_FAMILIES = {"grid", "forbidden_rooms", "fetch_attr"}
-
-# The class of each family (the entry point, so that Gymnasium reads its metadata).
-_CLASSES = {
-    "grid": "agir.envs:MiniGridEnv",
-    "forbidden_rooms": "agir.envs:ForbiddenRoomsEnv",
-    "fetch_attr": "agir.envs:FetchAttrEnv",
-    "text": "agir.envs:TextWorldEnv",
-}
 
 
 def environment_ids() -> list[str]:
@@ -33,7 +26,8 @@ def register_envs() -> None:
             continue
         gymnasium.register(
             id=full,
-            entry_point=_CLASSES[family],
+            # The family's class (not a factory), so that Gymnasium reads its metadata.
+            entry_point=f"agir.envs:{FAMILY_CLASSES[family].__name__}",
             vector_entry_point=(
                 "agir.vector:AgirVectorEnv" if family in _VECTOR_FAMILIES else None
             ),
