@@ -1,7 +1,8 @@
 """Steps per second of the real TextWorld on a game: random commands from the 46 verb-object
 actions (verbs close drop eat examine open take x the game's object names, then the four moves),
 100-step episodes, with feedback, description, inventory and admissible commands every step.
-Prints one JSON object. Used by bench-text-vs-textworld.sh."""
+With --policy, the intermediate reward too (TextWorld then tracks the winning policy). Prints
+one JSON object. Used by bench-text-vs-textworld.sh."""
 import argparse
 import json
 import random
@@ -26,9 +27,13 @@ def main():
     p.add_argument("z8")
     p.add_argument("game_json")
     p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--policy", action="store_true",
+                   help="also request the intermediate reward (TextWorld then tracks the quests' "
+                        "winning policy, as agir always does)")
     args = p.parse_args()
     cmds = commands(args.game_json)
-    infos = textworld.EnvInfos(description=True, inventory=True, admissible_commands=True)
+    infos = textworld.EnvInfos(description=True, inventory=True, admissible_commands=True,
+                               intermediate_reward=args.policy)
     env = textworld.start(args.z8, request_infos=infos)
     rng = random.Random(0)
     env.reset()

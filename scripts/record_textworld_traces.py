@@ -2,20 +2,24 @@
 """Records TextWorld 1.7.0 conformance traces for agir-text (the format of
 crates/agir-text/conformance/textworld/).
 
-For each seed S it runs `tw-make custom --world-size 3 --nb-objects 7 --quest-length 4 --seed S`,
-plays 59 steps after the reset with the real TextWorld (Inform 7 game run by jericho) and writes:
+For each seed S it runs `tw-make ARGS --seed S` (ARGS from --tw-make, by default
+`custom --world-size 3 --nb-objects 7 --quest-length 4`: the thesis' games; any tw-make command
+line works, e.g. `tw-simple --rewards dense --goal detailed` or `custom --world-size 8
+--nb-objects 20 --quest-length 10 --nb-parallel-quests 2`), plays --steps steps (59) after the
+reset with the real TextWorld (Inform 7 game run by jericho) and writes, with P the --prefix (g):
 
-  gS.game.json       tw-make's game JSON (KB.text_grammars_path made package-relative)
-  gS.meta.json       seed, command, objective, walkthrough, verbs, entities, templates, the
+  PS.game.json       tw-make's game JSON (KB.text_grammars_path made package-relative)
+  PS.meta.json       seed, command, objective, walkthrough, verbs, entities, templates, the
                      46-action space, possible_admissible_commands and the probe commands
-  gS.trace.jsonl     reset + 59 steps, every info TextWorld gives
-  gS.probes.json.gz  for every pre-step state, the outcome of each probe command (run on a copy
+  PS.trace.jsonl     reset + the steps, every info TextWorld gives
+  PS.probes.json.gz  for every pre-step state, the outcome of each probe command (run on a copy
                      of the environment: VM state and logic state, nothing applied)
   message_catalog.json  feedback templates aggregated by command pattern, over all seeds given
 
 The commands mix the walkthrough (the current policy), random admissible commands, inadmissible
 commands of the 46-action space and inadmissible two-object commands; a look-ahead keeps the agent
-from winning before step 59 or making the quest unfinishable, and makes it win on step 59.
+from winning before the last step or making the quest unfinishable, and makes it win on the last
+step (with `--end lose`, lose on it where a command loses: games with fail events).
 
 Run it through scripts/record-textworld-traces.sh, which makes the virtual environment.
 """
@@ -26,6 +30,7 @@ import json
 import os
 import random
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -34,7 +39,7 @@ from collections import Counter, defaultdict
 import textworld
 from textworld import EnvInfos
 
-STEPS = 59
+DEFAULT_TW_MAKE = "custom --world-size 3 --nb-objects 7 --quest-length 4"
 VERBS_46 = ["close", "drop", "eat", "examine", "open", "take"]
 DIRECTIONS = ["go north", "go south", "go east", "go west"]
 TWO_ARG = ("insert ", "lock ", "unlock ", "put ")
@@ -142,13 +147,13 @@ def step_copy(env, command):
     return None, gs, gs["feedback"]
 
 
-def record(seed, out_dir, catalog, forced=None):
+def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=59, prefix="g", end="win"):
     """Records seed `seed` into `out_dir`. With `forced` (the lines of a recorded trace), its
     commands are replayed instead of chosen, to check this recorder against a recording."""
-    name = f"g{seed}"
+    name = f"{prefix}{seed}"
     z8 = os.path.join(out_dir, name + ".z8")
-    cmd = f"tw-make custom --world-size 3 --nb-objects 7 --quest-length 4 --seed {seed}"
-    subprocess.run(cmd.split() + ["--output", z8, "-f", "--silent"], check=True)
+    cmd = f"tw-make {tw_make} --seed {seed}"
+    subprocess.run(shlex.split(cmd) + ["--output", z8, "-f", "--silent"], check=True)
     game_json = os.path.join(out_dir, name + ".json")
     with open(game_json) as f:
         data = json.load(f)
@@ -193,7 +198,7 @@ def record(seed, out_dir, catalog, forced=None):
             strings.append(s)
         return string_ids[s]
 
-    for step in range(1, STEPS + 1):
+    for step in range(1, steps + 1):
         # Probes from the state before this step.
         rows = []
         for c in probe_commands:
@@ -208,14 +213,14 @@ def record(seed, out_dir, catalog, forced=None):
         states.append(rows)
 
         # The command of this step.
-        left = STEPS - step  # steps after this one
+        left = steps - step  # steps after this one
         adm = list(gs["admissible_commands"])
         policy = list(gs["policy_commands"])
 
         def acceptable(c):
             _, ngs, _ = step_copy(env, c)
-            if step == STEPS:
-                return bool(ngs["won"])
+            if step == steps:
+                return bool(ngs["lost"] if end == "lose" else ngs["won"])
             if ngs["won"] or ngs["lost"]:
                 return False
             p = ngs["policy_commands"]
@@ -224,6 +229,9 @@ def record(seed, out_dir, catalog, forced=None):
         choice = None
         if forced is not None:
             choice = (forced[step]["kind"], forced[step]["command"])
+        elif end == "lose" and step == steps:
+            losing = [c for c in adm if acceptable(c)]
+            choice = ("losing", losing[0]) if losing else ("walkthrough", policy[0])
         elif len(policy) > left:
             choice = ("walkthrough", policy[0])
         else:
@@ -329,6 +337,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--check", help="folder of recorded traces: replay their commands and compare")
+    ap.add_argument("--tw-make", default=DEFAULT_TW_MAKE,
+                    help="tw-make's arguments before --seed (default: %(default)s)")
+    ap.add_argument("--steps", type=int, default=59, help="steps after the reset (default 59)")
+    ap.add_argument("--prefix", default="g", help="the games' file names: PREFIX + seed (default g)")
+    ap.add_argument("--end", choices=["win", "lose"], default="win",
+                    help="how the last step ends the game: win, or lose where a command loses")
     ap.add_argument("seeds", nargs="+", type=int)
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -336,11 +350,11 @@ def main():
     for s in a.seeds:
         forced = None
         if a.check:
-            with open(os.path.join(a.check, f"g{s}.trace.jsonl")) as f:
+            with open(os.path.join(a.check, f"{a.prefix}{s}.trace.jsonl")) as f:
                 forced = [json.loads(l) for l in f]
-        record(s, a.out, catalog, forced)
+        record(s, a.out, catalog, forced, a.tw_make, a.steps, a.prefix, a.end)
         if a.check:
-            compare(os.path.join(a.check, f"g{s}"), os.path.join(a.out, f"g{s}"))
+            compare(os.path.join(a.check, f"{a.prefix}{s}"), os.path.join(a.out, f"{a.prefix}{s}"))
     with open(os.path.join(a.out, "message_catalog.json"), "w") as f:
         json.dump({k: dict(v.most_common()) for k, v in sorted(catalog.items())}, f, indent=1)
 

@@ -109,6 +109,17 @@ pub struct Quest {
     pub actions: Vec<ActionInst>,
     /// Points for completing it.
     pub reward: i64,
+    /// Its losing conditions (TextWorld's fail events): the game is lost when one holds.
+    pub fail: Vec<Event>,
+}
+
+/// A losing condition of a quest and the actions that bring it about.
+#[derive(Clone, Debug)]
+pub struct Event {
+    /// Facts that must all hold for it to trigger.
+    pub conditions: Vec<Fact>,
+    /// Actions that trigger it, in order (may be empty).
+    pub actions: Vec<ActionInst>,
 }
 
 /// Indices of the rules the engine's Inform side produces, by role.
@@ -397,6 +408,7 @@ impl Game {
                 win,
                 actions,
                 reward: q.reward,
+                fail: Vec::new(),
             });
         }
         // Scores are sums of rewards: bounding the rewards keeps every score, and the change

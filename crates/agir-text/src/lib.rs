@@ -13,7 +13,8 @@
 //! - [`admissible`]: TextWorld's admissible commands;
 //! - [`parser`]: Inform 7's reading of free-text commands;
 //! - [`text`]: descriptions, messages, Inform text substitutions;
-//! - [`policy`]: the quest's winning policy and intermediate reward;
+//! - `policy`: the quests' winning policy as TextWorld tracks it (its dependency trees), which
+//!   gives the intermediate reward;
 //! - [`play`]: [`Session`], one episode: reset, step, infos, and the out-of-world commands
 //!   (`save`, `restore`, `restart`, `quit`, `undo`);
 //! - [`conformance`]: replay of traces recorded from TextWorld (results and known deviations in
@@ -55,14 +56,14 @@ pub mod generate;
 pub mod logic;
 pub mod parser;
 pub mod play;
-pub mod policy;
+mod policy;
 pub mod state;
 pub mod text;
 pub mod vocab;
 
 pub use env::{ActionSet, RewardKind, TextEnv, TextEnvConfig, TextEnvError};
 pub use error::GameError;
-pub use game::{Entity, Game, Quest};
+pub use game::{Entity, Event, Game, Quest};
 pub use logic::{EntityId, Fact, Ty};
 pub use parser::{ParsedCommand, Verb};
 pub use play::{MetaCommand, Outcome, Session};

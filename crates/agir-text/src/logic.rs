@@ -188,6 +188,20 @@ impl Fact {
     pub fn arg(self, i: usize) -> EntityId {
         (self.0 >> (16 - 8 * i)) as u8
     }
+
+    /// The fact with TextWorld's predicate aliases expanded, as its rules are once loaded:
+    /// `south_of(r, r')` is `north_of(r', r)`, `east_of(r, r')` is `west_of(r', r)`, and the
+    /// same for their door forms (`south_of/d(r, d, r')` is `north_of/d(r', d, r)`). A world
+    /// keeps both forms; a rule instance's conditions use the canonical one.
+    pub fn canonical(self) -> Fact {
+        match self.pred() {
+            Pred::SouthOf => Fact::new(Pred::NorthOf, [self.arg(1), self.arg(0), NONE]),
+            Pred::EastOf => Fact::new(Pred::WestOf, [self.arg(1), self.arg(0), NONE]),
+            Pred::SouthOfD => Fact::new(Pred::NorthOfD, [self.arg(2), self.arg(1), self.arg(0)]),
+            Pred::EastOfD => Fact::new(Pred::WestOfD, [self.arg(2), self.arg(1), self.arg(0)]),
+            _ => self,
+        }
+    }
 }
 
 impl fmt::Debug for Fact {

@@ -14,7 +14,7 @@ use crate::admissible::{admissible_commands, applicable_actions};
 use crate::game::{role, Game};
 use crate::logic::{EntityId, Pred, Ty, NONE};
 use crate::parser::{resolve, Dir, ParsedCommand, Resolved, Verb};
-use crate::policy::Policy;
+use crate::policy::{self, PolicyStep, QuestTracker};
 use crate::state::{first_match, ActionInst, World, MAX_PARAMS};
 use crate::text;
 
@@ -84,7 +84,8 @@ struct Progress {
     turns: u32,
     won: bool,
     last_action: Option<ActionInst>,
-    policies: Vec<Policy>,
+    tracker: QuestTracker,
+    policy: Option<Vec<Arc<PolicyStep>>>,
     completed: Vec<bool>,
 }
 
@@ -97,7 +98,8 @@ impl Progress {
             turns: s.turns,
             won: s.won,
             last_action: s.last_action,
-            policies: s.policies.clone(),
+            tracker: s.tracker.clone(),
+            policy: s.policy.clone(),
             completed: s.completed.clone(),
         }
     }
@@ -110,7 +112,8 @@ impl Progress {
         self.turns = s.turns;
         self.won = s.won;
         self.last_action = s.last_action;
-        self.policies.clone_from(&s.policies);
+        self.tracker.clone_from(&s.tracker);
+        self.policy.clone_from(&s.policy);
         self.completed.clone_from(&s.completed);
     }
 
@@ -121,7 +124,8 @@ impl Progress {
         s.turns = self.turns;
         s.won = self.won;
         s.last_action = self.last_action;
-        s.policies.clone_from(&self.policies);
+        s.tracker.clone_from(&self.tracker);
+        s.policy.clone_from(&self.policy);
         s.completed.clone_from(&self.completed);
     }
 }
@@ -149,7 +153,9 @@ pub struct Session {
     turns: u32,
     won: bool,
     last_action: Option<ActionInst>,
-    policies: Vec<Policy>,
+    tracker: QuestTracker,
+    /// The current winning policy (`None` once the game is over or cannot be won).
+    policy: Option<Vec<Arc<PolicyStep>>>,
     completed: Vec<bool>,
     scratch: Vec<EntityId>,
     /// The progress before the last turn-taking command (kept allocated between turns).
@@ -177,9 +183,9 @@ impl Session {
     /// A new episode (call [`Session::reset`] for the opening text).
     pub fn new(game: Arc<Game>) -> Session {
         let world = game.initial.clone();
-        let policies = (0..game.quests.len())
-            .map(|q| Policy::new(&game, q))
-            .collect();
+        let mut tracker = QuestTracker::new(&game, &world);
+        let mut steps = Vec::new();
+        let policy = tracker.winning_policy(&game, &mut steps).then_some(steps);
         let completed = vec![false; game.quests.len()];
         Session {
             game,
@@ -189,7 +195,8 @@ impl Session {
             turns: 1,
             won: false,
             last_action: None,
-            policies,
+            tracker,
+            policy,
             completed,
             scratch: Vec::with_capacity(16),
             before_turn: None,
@@ -316,37 +323,13 @@ impl Session {
         text::inventory(&self.game, &self.world, out);
     }
 
-    /// The remaining winning policy as commands: the quests' policies, in quest order.
+    /// The remaining winning policy as commands (TextWorld's `policy_commands`): the open
+    /// quests' dependency trees merged and flattened; empty once the game is over or cannot be
+    /// won.
     pub fn policy_commands(&self) -> Vec<String> {
-        self.policy()
-            .iter()
-            .map(|a| self.game.action_command(a))
-            .collect()
-    }
-
-    /// The remaining winning policy as rule instances: the quests' policies merged in quest
-    /// order, an action shared by several quests appearing once (as TextWorld merges their
-    /// dependency trees).
-    pub fn policy(&self) -> Vec<ActionInst> {
-        let mut out: Vec<ActionInst> = Vec::new();
-        for p in &self.policies {
-            // Only what earlier quests already hold is shared: a quest that repeats an action
-            // (`go north`, back, `go north` again) keeps every occurrence.
-            let shared = out.len();
-            for a in p.actions() {
-                if !out[..shared].contains(a) {
-                    out.push(*a);
-                }
-            }
-        }
-        out
-    }
-
-    fn policy_len(&self) -> Option<usize> {
-        if self.policies.iter().all(|p| p.winnable()) {
-            Some(self.policy().len())
-        } else {
-            None
+        match &self.policy {
+            Some(p) => policy::commands(&self.game, p),
+            None => Vec::new(),
         }
     }
 
@@ -586,18 +569,22 @@ impl Session {
             None => report,
         };
         if let Some(a) = action {
-            let before = self.world.clone();
             let game = self.game.clone();
             let rule = &game.rules[a.rule as usize];
             self.world.apply(rule, &a.args);
             self.moves += 1;
             self.last_action = Some(a);
             out.logic_action = Some(a);
-            let prev = self.policy_len();
-            for p in self.policies.iter_mut() {
-                p.update(&game, &a, &before, &self.world);
-            }
-            if let (Some(prev), Some(now)) = (prev, self.policy_len()) {
+            let prev = self.policy.as_ref().map(Vec::len);
+            self.tracker.update(&game, &a, &self.world);
+            let mut steps = self.policy.take().unwrap_or_default();
+            self.policy = self
+                .tracker
+                .winning_policy(&game, &mut steps)
+                .then_some(steps);
+            // TextWorld's sign of the change in length (it has no value for a policy that has
+            // just become unwinnable without the game being lost: 0 here).
+            if let (Some(prev), Some(now)) = (prev, self.policy.as_ref().map(Vec::len)) {
                 out.intermediate_reward = (prev as i64 - now as i64).signum() as i32;
             }
         }
@@ -606,7 +593,6 @@ impl Session {
         for (q, quest) in self.game.quests.iter().enumerate() {
             if !self.completed[q] && quest.win.iter().all(|f| self.world.has(*f)) {
                 self.completed[q] = true;
-                self.policies[q].complete();
                 gained += quest.reward;
             }
         }

@@ -31,8 +31,16 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
     assert_eq!(walk.len(), c.quest_length, "{c:?}: walkthrough {walk:?}");
     let mut play = Session::new(game.clone());
     play.reset();
-    // The tracked winning policy starts as the walkthrough.
-    assert_eq!(play.policy_commands(), walk, "{c:?}");
+    // The tracked winning policy has the walkthrough's commands (TextWorld's dependency tree
+    // orders independent ones its own way and can add the undoing of a step the walkthrough
+    // takes back later: tests/policy_oracle.rs checks it against TextWorld).
+    let policy = play.policy_commands();
+    for cmd in &walk {
+        assert!(
+            policy.contains(cmd),
+            "{c:?}: `{cmd}` not in the policy {policy:?}"
+        );
+    }
     for (i, cmd) in walk.iter().enumerate() {
         assert!(
             play.admissible_commands().contains(cmd),
@@ -42,7 +50,11 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
         let out = play.step(cmd);
         assert!(out.logic_action.is_some(), "{c:?}: `{cmd}` did nothing");
         assert_eq!(out.won, i + 1 == walk.len(), "{c:?}: won at step {i}");
-        assert_eq!(out.intermediate_reward, 1, "{c:?}: step {i} `{cmd}`");
+        // TextWorld's policy can grow along a walkthrough (its tree puts back a move the
+        // walkthrough makes early: tests/policy_oracle.rs checks it against TextWorld).
+        if i + 1 == walk.len() {
+            assert_eq!(out.intermediate_reward, 1, "{c:?}: step {i} `{cmd}`");
+        }
     }
     assert!(play.won());
     assert_eq!(play.score(), game.max_score());
@@ -72,6 +84,25 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
         .collect();
     assert_eq!(rooms.len(), c.world_size);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    // Every entity has one type wherever a fact names it (TextWorld's `Game.load` refuses a
+    // game where a key's `match` called a door a container).
+    let mut types = std::collections::HashMap::new();
+    let mut facts: Vec<&serde_json::Value> = v["world"].as_array().unwrap().iter().collect();
+    for q in v["quests"].as_array().unwrap() {
+        for e in q["win_events"].as_array().unwrap() {
+            for a in e["actions"].as_array().unwrap() {
+                facts.extend(a["preconditions"].as_array().unwrap());
+                facts.extend(a["postconditions"].as_array().unwrap());
+            }
+        }
+    }
+    for f in facts {
+        for a in f["arguments"].as_array().unwrap() {
+            let (id, ty) = (a["name"].as_str().unwrap(), a["type"].as_str().unwrap());
+            let first = types.entry(id.to_string()).or_insert(ty.to_string());
+            assert_eq!(first, ty, "{c:?}: `{id}` typed `{first}` and `{ty}` ({f})");
+        }
+    }
     let mut edges = Vec::new();
     for f in v["world"].as_array().unwrap() {
         let arg = |i: usize| f["arguments"][i]["name"].as_str().unwrap().to_string();

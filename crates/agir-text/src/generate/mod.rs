@@ -287,9 +287,11 @@ fn world_facts(layout: &Layout) -> Vec<FactJson> {
             Ty::F => out.push(fact_json("edible", &[me])),
             Ty::K => {
                 if let Some(c) = t.opens {
+                    // A key opens a container or a door: the lock's own type.
+                    let lock = &layout.things[c];
                     out.push(fact_json(
                         "match",
-                        &[me, (layout.things[c].id.as_str(), "c")],
+                        &[me, (lock.id.as_str(), lock.ty.name())],
                     ));
                 }
             }
@@ -355,11 +357,7 @@ fn infos(rng: &mut Pcg64Mcg, layout: &Layout) -> Vec<(String, InfoJson)> {
 /// South and east facts written as their canonical north/west forms, as TextWorld writes
 /// quest actions.
 fn canonical(f: Fact) -> Fact {
-    match f.pred() {
-        Pred::SouthOf => Fact::new(Pred::NorthOf, [f.arg(1), f.arg(0), NONE]),
-        Pred::EastOf => Fact::new(Pred::WestOf, [f.arg(1), f.arg(0), NONE]),
-        _ => f,
-    }
+    f.canonical()
 }
 
 fn fact_to_json(game: &Game, f: Fact) -> FactJson {
