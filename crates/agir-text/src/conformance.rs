@@ -325,10 +325,13 @@ impl Report {
     }
 }
 
-/// Fields whose differences fail a case.
-const LOGIC: [&str; 10] = [
+/// Fields whose differences fail a case: the state, what can be done, and the signals an agent
+/// learns from (score, reward, the winning policy and the intermediate reward it gives).
+const LOGIC: [&str; 12] = [
     "facts",
     "admissible_commands",
+    "policy_commands",
+    "intermediate_reward",
     "score",
     "reward",
     "done",

@@ -11,7 +11,7 @@ use crate::logic::{
     NONE,
 };
 use crate::state::{for_each_match, ActionInst, World, MAX_PARAMS};
-use crate::text::{parse_text, Node};
+use crate::text::{inform_quotes, parse_text, Node};
 
 #[derive(Deserialize)]
 struct RawVar {
@@ -252,7 +252,7 @@ impl Game {
         let mut descs = Vec::new();
         for (i, (id, info)) in raw.infos.iter().enumerate() {
             descs.push(match &info.desc {
-                Some(d) => Some(parse_text(d, id, i as EntityId, &id_of)?),
+                Some(d) => Some(parse_text(&inform_quotes(d), id, i as EntityId, &id_of)?),
                 None => None,
             });
         }
@@ -435,7 +435,7 @@ impl Game {
             initial: World::new(world, n),
             quests,
             vocab,
-            objective: raw.objective,
+            objective: inform_quotes(&raw.objective).into_owned(),
             walkthrough: raw.metadata.walkthrough,
             slots,
         })
@@ -458,6 +458,32 @@ impl Game {
     pub fn name(&self, e: EntityId) -> &str {
         let ent = &self.entities[e as usize];
         ent.name.as_deref().unwrap_or(&ent.id)
+    }
+
+    /// Whether Inform prints the entity without an article: TextWorld declares doors with a
+    /// proper name (`a door called d_0`), so `[the noun]` prints `passageway`, not `the
+    /// passageway` (its own messages that write `the [door]` keep the article).
+    pub fn proper_named(&self, e: EntityId) -> bool {
+        self.ty(e) == Ty::D
+    }
+
+    /// Inform's `[the noun]` (and `[The noun]`: the names are lower case either way, and a
+    /// proper name is printed as it is): `the chest`, or `passageway` for a door.
+    pub fn the(&self, e: EntityId) -> String {
+        if self.proper_named(e) {
+            self.name(e).to_string()
+        } else {
+            format!("the {}", self.name(e))
+        }
+    }
+
+    /// Inform's `[The noun]` at the start of a sentence: `The chest`, or `passageway`.
+    pub fn cap_the(&self, e: EntityId) -> String {
+        if self.proper_named(e) {
+            self.name(e).to_string()
+        } else {
+            format!("The {}", self.name(e))
+        }
     }
 
     /// Type of an entity.

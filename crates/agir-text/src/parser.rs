@@ -150,8 +150,7 @@ impl ParseError {
                     if i > 0 {
                         s.push_str(if i + 1 == es.len() { " or " } else { ", " });
                     }
-                    s.push_str("the ");
-                    s.push_str(game.name(*e));
+                    s.push_str(&game.the(*e));
                 }
                 s.push('?');
                 s
@@ -428,14 +427,14 @@ pub fn resolve(
         if one_noun {
             return Ok(Resolved {
                 noun: Some(noun),
-                inferred: inferred.then(|| format!("the {}", game.name(noun))),
+                inferred: inferred.then(|| game.the(noun)),
                 ..plain(cmd.verb)
             });
         }
         return Err(ParseError::Missing(format!(
-            "What do you want to {} the {} {}?",
+            "What do you want to {} {} {}?",
             cmd.verb_word,
-            game.name(noun),
+            game.the(noun),
             preps.first().map(|p| p.0).unwrap_or("with")
         )));
     }
@@ -449,7 +448,7 @@ pub fn resolve(
             Some(&likely1),
         )?;
         return Err(if one_noun {
-            ParseError::OnlyUnderstood(format!("{} the {}", cmd.verb_word, game.name(noun)))
+            ParseError::OnlyUnderstood(format!("{} {}", cmd.verb_word, game.the(noun)))
         } else {
             ParseError::NotUnderstood
         });
@@ -458,9 +457,9 @@ pub fn resolve(
     if after.is_empty() {
         let (noun, _) = choose(game, world, cands, preference(verb, false), None)?;
         return Err(ParseError::Missing(format!(
-            "What do you want to {} the {} {}?",
+            "What do you want to {} {} {}?",
             cmd.verb_word,
-            game.name(noun),
+            game.the(noun),
             prep
         )));
     }
@@ -485,22 +484,17 @@ pub fn resolve(
     let (second, inferred2) = choose(game, world, c2, preference(verb, true), Some(&likely2))?;
     if used2 < after.len() {
         return Err(ParseError::OnlyUnderstood(format!(
-            "{} the {} {} the {}",
+            "{} {} {} {}",
             cmd.verb_word,
-            game.name(noun),
+            game.the(noun),
             prep,
-            game.name(second)
+            game.the(second)
         )));
     }
     let inferred = if inferred1 {
-        Some(format!(
-            "the {} {} the {}",
-            game.name(noun),
-            prep,
-            game.name(second)
-        ))
+        Some(format!("{} {} {}", game.the(noun), prep, game.the(second)))
     } else if inferred2 {
-        Some(format!("the {}", game.name(second)))
+        Some(game.the(second))
     } else {
         None
     };
@@ -547,16 +541,12 @@ fn resolve_take(
     }) {
         Err(e) => Err(e),
         Ok((n, used, inf)) if used == words.len() => {
-            return Ok(plain(
-                Some(n),
-                None,
-                inf.then(|| format!("the {}", game.name(n))),
-            ))
+            return Ok(plain(Some(n), None, inf.then(|| game.the(n))))
         }
         Ok((n, _, _)) => Err(ParseError::OnlyUnderstood(format!(
-            "{} the {}",
+            "{} {}",
             cmd.verb_word,
-            game.name(n)
+            game.the(n)
         ))),
     };
     // Line 2: take [things inside] from [something].
@@ -570,7 +560,18 @@ fn resolve_take(
             return Err(ParseError::NotUnderstood);
         };
         // When the look-ahead finds no second noun, the first is looked for everywhere.
-        let inside: Vec<EntityId> = match match_noun(game, &words[j + 1..], scope) {
+        // The look-ahead resolves the holder as the second noun alone: among things that share
+        // its words, the one whose printed name the command names is likely.
+        let ahead = candidates(game, &words[j + 1..], scope).and_then(|(c, _)| {
+            choose(
+                game,
+                world,
+                c,
+                Prefer::Any,
+                Some(&|e| in_command(game, cmd, e)),
+            )
+        });
+        let inside: Vec<EntityId> = match ahead {
             Ok((holder, _)) => scope
                 .iter()
                 .copied()
@@ -585,16 +586,25 @@ fn resolve_take(
             return Err(ParseError::NotUnderstood);
         }
         let after = &words[used + 1..];
-        let (second, used2) = match_noun(game, after, scope)?;
+        // The second noun among things that share its words: TextWorld's "does the player
+        // mean" rule makes the one whose printed name the command names, with the first
+        // noun's, very likely (`take X from chest` beside a `formless chest`: the chest).
+        let (c2, used2) = candidates(game, after, scope)?;
+        let likely2 = |e: EntityId| in_command(game, cmd, n) && in_command(game, cmd, e);
+        let (second, inferred2) = choose(game, world, c2, Prefer::Any, Some(&likely2))?;
         if used2 < after.len() {
             return Err(ParseError::OnlyUnderstood(format!(
-                "{} the {} from the {}",
+                "{} {} from {}",
                 cmd.verb_word,
-                game.name(n),
-                game.name(second)
+                game.the(n),
+                game.the(second)
             )));
         }
-        Ok(plain(Some(n), Some(second), None))
+        Ok(plain(
+            Some(n),
+            Some(second),
+            inferred2.then(|| game.the(second)),
+        ))
     })();
     match (line1, line2) {
         (_, Ok(r)) => Ok(r),

@@ -612,6 +612,10 @@ impl Session {
                 text::won_text(self.score, self.game.max_score(), self.turns, &mut feedback);
             }
         }
+        // TextWorld's clean feedback is stripped: a description that ends in blank lines (a
+        // room with no exit) ends where its text does.
+        let end = feedback.trim_end().len();
+        feedback.truncate(end);
         out.feedback = feedback;
         out
     }
@@ -745,8 +749,8 @@ impl Session {
                     );
                 }
                 match w.location(x) {
-                    Some((Pred::At, _)) => fail(format!("The {} is already here.", name(x))),
-                    _ if g.ty(x) == Ty::D => fail(format!("The {} is already here.", name(x))),
+                    Some((Pred::At, _)) => fail(format!("{} is already here.", g.cap_the(x))),
+                    _ if g.ty(x) == Ty::D => fail(format!("{} is already here.", g.cap_the(x))),
                     _ => fail("You haven't got that.".into()),
                 }
             }
@@ -779,7 +783,7 @@ impl Session {
                 } else {
                     self.bind(ids.open_d, &[("d", x), ("r", room)])
                 };
-                let mut s = format!("You open the {}", name(x));
+                let mut s = format!("You open {}", g.the(x));
                 if ty == Ty::C {
                     let mut things = Vec::new();
                     w.contents(Pred::In, x, &mut things);
@@ -805,7 +809,7 @@ impl Session {
                 } else {
                     self.bind(ids.close_d, &[("d", x), ("r", room)])
                 };
-                (format!("You close the {}.", name(x)), a, false)
+                (format!("You close {}.", g.the(x)), a, false)
             }
             Verb::Lock | Verb::Unlock => {
                 let lock = r.verb == Verb::Lock;
@@ -827,7 +831,7 @@ impl Session {
                         return fail("That's locked at the moment.".into());
                     }
                     if w.holds(Pred::Open, x, NONE) {
-                        return fail(format!("First you would have to close the {}.", name(x)));
+                        return fail(format!("First you would have to close {}.", g.the(x)));
                     }
                 } else if !locked {
                     return fail("That's unlocked at the moment.".into());
@@ -844,11 +848,7 @@ impl Session {
                 let role = if ty == Ty::C { "c" } else { "d" };
                 let a = self.bind(rule, &[(role, x), ("k", k), ("r", room)]);
                 (
-                    format!(
-                        "You {} the {}.",
-                        if lock { "lock" } else { "unlock" },
-                        name(x)
-                    ),
+                    format!("You {} {}.", if lock { "lock" } else { "unlock" }, g.the(x)),
                     a,
                     false,
                 )
@@ -870,8 +870,8 @@ impl Session {
                 if put {
                     if g.ty(y) != Ty::S {
                         return fail(format!(
-                            "Putting things on the {} would achieve nothing.",
-                            name(y)
+                            "Putting things on {} would achieve nothing.",
+                            g.the(y)
                         ));
                     }
                     (

@@ -94,6 +94,32 @@ fn parse_cond(s: &str, this: EntityId, id_of: &dyn Fn(&str) -> Option<EntityId>)
 /// The deepest nesting of `[if]`s a text may have.
 pub const MAX_IF_DEPTH: usize = 32;
 
+/// Inform's quotation marks: in a text literal a single quote prints as a double quote, unless
+/// letters stand on both sides of it (an apostrophe: `don't`). TextWorld's descriptions and
+/// objective are Inform text literals (`a technique you call 'looking.'` prints with `"`).
+pub fn inform_quotes(s: &str) -> std::borrow::Cow<'_, str> {
+    if !s.contains('\'') {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let chars: Vec<char> = s.chars().collect();
+    let letter = |i: Option<usize>| {
+        i.and_then(|i| chars.get(i))
+            .is_some_and(|c| c.is_alphabetic())
+    };
+    let out = chars
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            if c == '\'' && !(letter(i.checked_sub(1)) && letter(Some(i + 1))) {
+                '"'
+            } else {
+                c
+            }
+        })
+        .collect();
+    std::borrow::Cow::Owned(out)
+}
+
 /// Parses Inform text with substitutions. `id_of` resolves entity ids (`c_0`).
 pub fn parse_text(
     text: &str,
