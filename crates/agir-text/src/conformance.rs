@@ -401,8 +401,8 @@ fn compare_line(
     );
     rec.cmp(&at, "score", &line.score, &s.score());
     rec.cmp(&at, "won", &line.won, &s.won());
-    rec.cmp(&at, "done", &line.done, &s.won());
-    rec.cmp(&at, "lost", &line.lost, &false);
+    rec.cmp(&at, "done", &line.done, &(s.won() || s.lost()));
+    rec.cmp(&at, "lost", &line.lost, &s.lost());
     if let Some(o) = out {
         rec.cmp(&at, "reward", &line.reward, &o.reward);
         rec.cmp(

@@ -54,7 +54,7 @@ struct RawQuest {
     reward: i64,
     win_events: Vec<RawEvent>,
     #[serde(default)]
-    fail_events: Vec<serde_json::Value>,
+    fail_events: Vec<RawEvent>,
 }
 
 fn one() -> i64 {
@@ -103,7 +103,10 @@ pub struct Entity {
 /// The quest: its win condition and the actions of its walkthrough.
 #[derive(Clone, Debug)]
 pub struct Quest {
-    /// Facts that must all hold to win.
+    /// Whether the quest can be completed (it has a win event; a quest with only losing
+    /// conditions, as tw-simple writes, cannot, and winning the game does not wait for it).
+    pub completable: bool,
+    /// Facts that must all hold to complete it (empty when it is not completable).
     pub win: Vec<Fact>,
     /// The quest's actions, in order.
     pub actions: Vec<ActionInst>,
@@ -382,33 +385,52 @@ impl Game {
         }
         let mut quests = Vec::new();
         for (qi, q) in raw.quests.iter().enumerate() {
-            if !q.fail_events.is_empty() {
+            if q.win_events.len() > 1 {
                 return Err(GameError::Unsupported(format!(
-                    "quest {qi} has fail_events"
-                )));
-            }
-            if q.win_events.len() != 1 {
-                return Err(GameError::Unsupported(format!(
-                    "quest {qi} has {} win events (exactly one is supported)",
+                    "quest {qi} has {} win events (one at most is supported)",
                     q.win_events.len()
                 )));
             }
-            let ev = &q.win_events[0];
-            let win = ev
-                .condition
-                .preconditions
-                .iter()
-                .map(|f| fact(f, "a quest's win condition"))
-                .collect::<Result<Vec<_>, _>>()?;
-            let mut actions = Vec::new();
-            for a in &ev.actions {
-                actions.push(ground_action(a, &rules, &types, &fact)?);
+            if q.win_events.is_empty() && q.fail_events.is_empty() {
+                return Err(GameError::Unsupported(format!(
+                    "quest {qi} has neither a win event nor a fail event"
+                )));
             }
+            let event = |ev: &RawEvent, what: &str| -> Result<Event, GameError> {
+                let conditions = ev
+                    .condition
+                    .preconditions
+                    .iter()
+                    .map(|f| fact(f, what))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut actions = Vec::new();
+                for a in &ev.actions {
+                    actions.push(ground_action(a, &rules, &types, &fact)?);
+                }
+                Ok(Event {
+                    conditions,
+                    actions,
+                })
+            };
+            let win = match q.win_events.first() {
+                Some(ev) => Some(event(ev, "a quest's win condition")?),
+                None => None,
+            };
+            let fail = q
+                .fail_events
+                .iter()
+                .map(|ev| event(ev, "a quest's losing condition"))
+                .collect::<Result<Vec<_>, _>>()?;
+            let (win, actions) = match win {
+                Some(e) => (e.conditions, e.actions),
+                None => (Vec::new(), Vec::new()),
+            };
             quests.push(Quest {
+                completable: !q.win_events.is_empty(),
                 win,
                 actions,
                 reward: q.reward,
-                fail: Vec::new(),
+                fail,
             });
         }
         // Scores are sums of rewards: bounding the rewards keeps every score, and the change

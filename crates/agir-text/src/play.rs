@@ -83,6 +83,7 @@ struct Progress {
     moves: u32,
     turns: u32,
     won: bool,
+    lost: bool,
     last_action: Option<ActionInst>,
     tracker: QuestTracker,
     policy: Option<Vec<Arc<PolicyStep>>>,
@@ -97,6 +98,7 @@ impl Progress {
             moves: s.moves,
             turns: s.turns,
             won: s.won,
+            lost: s.lost,
             last_action: s.last_action,
             tracker: s.tracker.clone(),
             policy: s.policy.clone(),
@@ -111,6 +113,7 @@ impl Progress {
         self.moves = s.moves;
         self.turns = s.turns;
         self.won = s.won;
+        self.lost = s.lost;
         self.last_action = s.last_action;
         self.tracker.clone_from(&s.tracker);
         self.policy.clone_from(&s.policy);
@@ -123,6 +126,7 @@ impl Progress {
         s.moves = self.moves;
         s.turns = self.turns;
         s.won = self.won;
+        s.lost = self.lost;
         s.last_action = self.last_action;
         s.tracker.clone_from(&self.tracker);
         s.policy.clone_from(&self.policy);
@@ -152,6 +156,7 @@ pub struct Session {
     moves: u32,
     turns: u32,
     won: bool,
+    lost: bool,
     last_action: Option<ActionInst>,
     tracker: QuestTracker,
     /// The current winning policy (`None` once the game is over or cannot be won).
@@ -194,6 +199,7 @@ impl Session {
             moves: 0,
             turns: 1,
             won: false,
+            lost: false,
             last_action: None,
             tracker,
             policy,
@@ -259,6 +265,12 @@ impl Session {
     /// Whether the quest is complete.
     pub fn won(&self) -> bool {
         self.won
+    }
+
+    /// Whether the game is lost (a quest's losing condition held: tw-simple's and
+    /// tw-treasure_hunter's games have them).
+    pub fn lost(&self) -> bool {
+        self.lost
     }
 
     /// The last logic action that fired (kept when a step fires none, as TextWorld does).
@@ -455,7 +467,7 @@ impl Session {
     /// Runs a meta-command; `None` when it is not an answer now (`save` once the game is over
     /// gets Inform's "Please give one of the answers above.").
     fn meta(&mut self, m: MetaCommand) -> Option<Outcome> {
-        let over = self.won;
+        let over = self.won || self.lost;
         let score_before = self.score;
         // Once the game is over, a refusal asks the final question again, as Inform does.
         let refuse = |why: &str| {
@@ -499,9 +511,9 @@ impl Session {
             score: self.score,
             reward: self.score - score_before,
             intermediate_reward: 0,
-            done: self.won || self.quit,
+            done: self.won || self.lost || self.quit,
             won: self.won,
-            lost: false,
+            lost: self.lost,
             turn_taken: false,
             logic_action: None,
         })
@@ -519,7 +531,7 @@ impl Session {
                 intermediate_reward: 0,
                 done: true,
                 won: self.won,
-                lost: false,
+                lost: self.lost,
                 turn_taken: false,
                 logic_action: None,
             };
@@ -534,13 +546,13 @@ impl Session {
             score: self.score,
             reward: 0,
             intermediate_reward: 0,
-            done: self.won,
+            done: self.won || self.lost,
             won: self.won,
-            lost: false,
+            lost: self.lost,
             turn_taken: false,
             logic_action: None,
         };
-        if self.won {
+        if self.won || self.lost {
             out.feedback = format!(
                 "Please give one of the answers above.\n\n\n{}",
                 text::END_QUESTION
@@ -588,10 +600,18 @@ impl Session {
                 out.intermediate_reward = (prev as i64 - now as i64).signum() as i32;
             }
         }
-        // Inform's every-turn rules: each quest completed now adds its reward.
+        // Inform's every-turn rules, one per quest: a quest not yet completed ends the story
+        // when one of its losing conditions holds, else adds its reward when it is completed.
         let mut gained = 0;
+        let mut lost = false;
         for (q, quest) in self.game.quests.iter().enumerate() {
-            if !self.completed[q] && quest.win.iter().all(|f| self.world.has(*f)) {
+            let holds = |fs: &[crate::logic::Fact]| fs.iter().all(|f| self.world.has(*f));
+            if self.completed[q] {
+                continue;
+            }
+            if quest.fail.iter().any(|e| holds(&e.conditions)) {
+                lost = true;
+            } else if quest.completable && holds(&quest.win) {
                 self.completed[q] = true;
                 gained += quest.reward;
             }
@@ -604,13 +624,24 @@ impl Session {
             // line break.
             feedback.push_str(if custom { "\n\n\n\n" } else { "\n\n\n" });
             text::score_notice(gained, &mut feedback);
-            if self.completed.iter().all(|c| *c) {
+            let all = self.game.quests.iter().zip(&self.completed);
+            if !lost && all.filter(|(q, _)| q.completable).all(|(_, c)| *c) {
                 self.won = true;
                 out.won = true;
                 out.done = true;
                 out.intermediate_reward = 1;
                 text::won_text(self.score, self.game.max_score(), self.turns, &mut feedback);
             }
+        }
+        if lost {
+            self.lost = true;
+            out.lost = true;
+            out.done = true;
+            out.intermediate_reward = -1;
+            if gained == 0 {
+                feedback.push_str("\n\n\n");
+            }
+            text::lost_text(self.score, self.game.max_score(), self.turns, &mut feedback);
         }
         // TextWorld's clean feedback is stripped: a description that ends in blank lines (a
         // room with no exit) ends where its text does.

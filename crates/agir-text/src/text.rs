@@ -9,6 +9,9 @@ use crate::state::World;
 /// The ASCII "TextWorld" banner printed on reset (before the objective).
 pub const BANNER: &str = include_str!("banner.txt");
 
+/// `*** You lost! ***`, centred as [`THE_END`] is (Inform's `center` on the same width).
+pub const YOU_LOST: &str =
+    "                                                      *** You lost! ***";
 /// `*** The End ***` centred as Inform prints it on an 80-column screen... as jericho records it.
 pub const THE_END: &str = "                                                       *** The End ***";
 
@@ -374,6 +377,16 @@ pub fn score_notice(delta: i64, out: &mut String) {
     }
     out.push_str(&words);
     out.push_str(if n == 1 { " point." } else { " points." });
+}
+
+/// The end of a lost game (a quest's losing condition held): Inform's obituary, centred on the
+/// same line width as [`THE_END`], the score and the final question.
+pub fn lost_text(score: i64, max_score: i64, turns: u32, out: &mut String) {
+    out.push_str(YOU_LOST);
+    out.push_str(&format!(
+        "\n\nYou scored {score} out of a possible {max_score}, in {turns} turns.\n\n\n"
+    ));
+    out.push_str(END_QUESTION);
 }
 
 /// The text after the score notification when the game is won.

@@ -202,36 +202,41 @@ impl std::fmt::Debug for Scratch {
 /// One quest's progress.
 #[derive(Clone, Debug)]
 struct QuestProgress {
-    win: EventProgress,
+    /// The win event (`None` for a quest that only has losing conditions).
+    win: Option<EventProgress>,
     fail: Vec<EventProgress>,
 }
 
 impl QuestProgress {
     fn completed(&self) -> bool {
-        self.win.triggered
+        self.win.as_ref().is_some_and(|w| w.triggered)
     }
 
     fn failed(&self) -> bool {
         self.fail.iter().any(|e| e.triggered)
     }
 
+    fn unfinishable(&self) -> bool {
+        self.win.as_ref().is_some_and(|w| w.untriggerable)
+    }
+
     fn done(&self) -> bool {
-        self.completed() || self.failed() || self.win.untriggerable
+        self.completed() || self.failed() || self.unfinishable()
     }
 
     fn update(&mut self, game: &Game, action: Option<&Act>, world: &World, s: &mut Scratch) {
         if self.done() {
             return;
         }
-        self.win.update(game, action, world, s);
-        for e in &mut self.fail {
+        for e in self.win.iter_mut().chain(&mut self.fail) {
             e.update(game, action, world, s);
         }
     }
 
     /// The tree of its win event, while it offers one.
     fn tree(&self) -> Option<&Tree> {
-        (!self.win.done() && self.win.policy_len > 0).then_some(&self.win.tree)
+        let w = self.win.as_ref()?;
+        (!w.done() && w.policy_len > 0).then_some(&w.tree)
     }
 }
 
@@ -263,7 +268,9 @@ impl QuestTracker {
             .quests
             .iter()
             .map(|q| QuestProgress {
-                win: EventProgress::new(game, &q.actions, &q.win),
+                win: q
+                    .completable
+                    .then(|| EventProgress::new(game, &q.actions, &q.win)),
                 fail: q
                     .fail
                     .iter()
@@ -289,16 +296,14 @@ impl QuestTracker {
         }
     }
 
-    /// Every quest is completed.
+    /// Every quest that can be completed is.
     pub fn completed(&self) -> bool {
-        self.quests.iter().all(|q| q.completed())
+        self.quests.iter().all(|q| q.completed() || q.win.is_none())
     }
 
     /// Some quest has failed (a fail event triggered) or can no longer be completed.
     pub fn failed(&self) -> bool {
-        self.quests
-            .iter()
-            .any(|q| q.failed() || q.win.untriggerable)
+        self.quests.iter().any(|q| q.failed() || q.unfinishable())
     }
 
     /// The winning policy (TextWorld's `GameProgression.winning_policy`): `None` once the game
@@ -309,15 +314,19 @@ impl QuestTracker {
         if self.completed() || self.failed() {
             return false;
         }
-        let open = self.quests.iter().filter(|q| !q.done());
+        let open = self.quests.iter().filter(|q| q.win.is_some() && !q.done());
         let trees: Option<Vec<&Tree>> = open.map(|q| q.tree()).collect();
         let Some(trees) = trees else {
             return false;
         };
         if trees.len() == 1 {
             // One open quest: its own flattening, kept since its last change.
-            let q = self.quests.iter_mut().find(|q| !q.done());
-            let flat = q.expect("one quest is open").win.flattened(game);
+            let q = self
+                .quests
+                .iter_mut()
+                .find(|q| q.win.is_some() && !q.done());
+            let win = q.and_then(|q| q.win.as_mut()).expect("one quest is open");
+            let flat = win.flattened(game);
             out.extend(flat.iter().filter(|e| !e.act.is_trigger()).cloned());
             return true;
         }
