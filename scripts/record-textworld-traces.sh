@@ -4,7 +4,7 @@
 # scripts/record_textworld_traces.py for the seeds given, with any tw-make command line.
 #
 #   scripts/record-textworld-traces.sh [--out DIR] [--tw-make 'ARGS'] [--steps N] [--prefix P]
-#                                      [--end win|lose] SEED...
+#                                      [--end win|lose] [--no-probes] SEED...
 #   agir conformance textworld DIR
 #
 # e.g. --tw-make 'custom --world-size 8 --nb-objects 20 --quest-length 10 --nb-parallel-quests 2'
@@ -17,7 +17,7 @@ venv="${TEXTWORLD_VENV:-$root/.venv-textworld}"
 out="$root/runs/textworld-traces"
 if [[ "${1:-}" == "--out" ]]; then out="$2"; shift 2; fi
 if [[ $# -eq 0 ]]; then
-  echo "usage: $0 [--out DIR] [--tw-make 'ARGS'] [--steps N] [--prefix P] [--end win|lose] SEED..." >&2
+  echo "usage: $0 [--out DIR] [--tw-make 'ARGS'] [--steps N] [--prefix P] [--end win|lose] [--no-probes] SEED..." >&2
   exit 2
 fi
 if [[ ! -x "$venv/bin/tw-make" ]]; then

@@ -12,7 +12,7 @@ reset with the real TextWorld (Inform 7 game run by jericho) and writes, with P 
   PS.meta.json       seed, command, objective, walkthrough, verbs, entities, templates, the
                      46-action space, possible_admissible_commands and the probe commands
   PS.trace.jsonl     reset + the steps, every info TextWorld gives
-  PS.probes.json.gz  for every pre-step state, the outcome of each probe command (run on a copy
+  PS.probes.json.gz  (unless --no-probes) for every pre-step state, the outcome of each probe command (run on a copy
                      of the environment: VM state and logic state, nothing applied)
   message_catalog.json  feedback templates aggregated by command pattern, over all seeds given
 
@@ -147,7 +147,8 @@ def step_copy(env, command):
     return None, gs, gs["feedback"]
 
 
-def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=59, prefix="g", end="win"):
+def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=59, prefix="g", end="win",
+           probes=True):
     """Records seed `seed` into `out_dir`. With `forced` (the lines of a recorded trace), its
     commands are replayed instead of chosen, to check this recorder against a recording."""
     name = f"{prefix}{seed}"
@@ -201,7 +202,7 @@ def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=5
     for step in range(1, steps + 1):
         # Probes from the state before this step.
         rows = []
-        for c in probe_commands:
+        for c in (probe_commands if probes else []):
             _, pgs, praw = step_copy(env, c)
             fb = clean(praw)
             before, after = status(raw), status(praw)
@@ -263,14 +264,15 @@ def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=5
     with open(os.path.join(out_dir, name + ".trace.jsonl"), "w") as f:
         for l in lines:
             f.write(json.dumps(l) + "\n")
-    probes = {
+    probe_data = {
         "probe_commands": probe_commands,
         "row_format": ["feedback_string_id", "score_delta", "won", "logic_action_or_null"],
         "strings": strings,
         "states": states,
     }
-    with gzip.open(os.path.join(out_dir, name + ".probes.json.gz"), "wt") as f:
-        json.dump(probes, f)
+    if probes:
+        with gzip.open(os.path.join(out_dir, name + ".probes.json.gz"), "wt") as f:
+            json.dump(probe_data, f)
     os.remove(game_json)  # kept as gS.game.json
     print(f"{name}: {len(lines)} lines, {len(states)} probe states, won={lines[-1]['won']}", file=sys.stderr)
 
@@ -343,6 +345,8 @@ def main():
     ap.add_argument("--prefix", default="g", help="the games' file names: PREFIX + seed (default g)")
     ap.add_argument("--end", choices=["win", "lose"], default="win",
                     help="how the last step ends the game: win, or lose where a command loses")
+    ap.add_argument("--no-probes", action="store_true",
+                    help="no probes (a trace only: far quicker on games with many objects)")
     ap.add_argument("seeds", nargs="+", type=int)
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -352,7 +356,7 @@ def main():
         if a.check:
             with open(os.path.join(a.check, f"{a.prefix}{s}.trace.jsonl")) as f:
                 forced = [json.loads(l) for l in f]
-        record(s, a.out, catalog, forced, a.tw_make, a.steps, a.prefix, a.end)
+        record(s, a.out, catalog, forced, a.tw_make, a.steps, a.prefix, a.end, not a.no_probes)
         if a.check:
             compare(os.path.join(a.check, f"{a.prefix}{s}"), os.path.join(a.out, f"{a.prefix}{s}"))
     with open(os.path.join(a.out, "message_catalog.json"), "w") as f:

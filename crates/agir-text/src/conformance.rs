@@ -199,8 +199,8 @@ pub fn companions(game: &Path) -> (PathBuf, PathBuf) {
     )
 }
 
-/// Loads a case from its game file (`X.game.json`), with `X.trace.jsonl` and, if present,
-/// `X.probes.json.gz` beside it.
+/// Loads a case from its game file (`X.game.json`), with `X.trace.jsonl` (or
+/// `X.trace.jsonl.gz`) and, if present, `X.probes.json.gz` beside it.
 pub fn load(game_path: &Path) -> Result<Case, TraceError> {
     let (trace_path, probe_path) = companions(game_path);
     let gtext = String::from_utf8_lossy(&read(game_path)?).into_owned();
@@ -208,7 +208,20 @@ pub fn load(game_path: &Path) -> Result<Case, TraceError> {
         path: game_path.display().to_string(),
         source,
     })?;
-    let ttext = String::from_utf8_lossy(&read(&trace_path)?).into_owned();
+    // `X.trace.jsonl`, or gzipped beside it as `X.trace.jsonl.gz`.
+    let gz = PathBuf::from(format!("{}.gz", trace_path.display()));
+    let ttext = if !trace_path.exists() && gz.exists() {
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(&read(&gz)?[..])
+            .read_to_string(&mut text)
+            .map_err(|e| TraceError::Io {
+                path: gz.display().to_string(),
+                source: e,
+            })?;
+        text
+    } else {
+        String::from_utf8_lossy(&read(&trace_path)?).into_owned()
+    };
     let trace = parse_trace(&ttext, &trace_path.display().to_string())?;
     let probes = if probe_path.exists() {
         Some(parse_probes(
@@ -306,7 +319,7 @@ pub struct Report {
     pub probes: usize,
     /// Differences in logic fields, per field (any fails the case).
     pub logic: BTreeMap<&'static str, FieldDiffs>,
-    /// Differences in text fields, policy and counters, per field.
+    /// Differences in text fields and counters, per field.
     pub text: BTreeMap<&'static str, FieldDiffs>,
 }
 

@@ -172,6 +172,16 @@ pub struct Session {
     quit: bool,
 }
 
+/// The player's room in `world`.
+fn room_of(game: &Game, world: &World) -> EntityId {
+    world
+        .with_pred(Pred::At)
+        .iter()
+        .find(|f| f.arg(0) == game.player_entity())
+        .map(|f| f.arg(1))
+        .unwrap_or(NONE)
+}
+
 /// Why a thing cannot be held for an action (Inform's implicit take, which TextWorld's rules
 /// turn into a refusal).
 fn implicit_take(game: &Game, world: &World, e: EntityId) -> Option<String> {
@@ -239,12 +249,7 @@ impl Session {
 
     /// The room the player is in.
     pub fn room(&self) -> EntityId {
-        self.world
-            .with_pred(Pred::At)
-            .iter()
-            .find(|f| f.arg(0) == self.game.player_entity())
-            .map(|f| f.arg(1))
-            .unwrap_or(NONE)
+        room_of(&self.game, &self.world)
     }
 
     /// The score.
@@ -319,7 +324,18 @@ impl Session {
     /// has grown.
     pub fn description_into(&self, out: &mut String) {
         out.clear();
-        text::room_description(&self.game, &self.world, self.room(), out);
+        let w = self.infos_world();
+        text::room_description(&self.game, w, room_of(&self.game, w), out);
+    }
+
+    /// The world the description and inventory infos show: once the game is lost, the one
+    /// before the losing turn (Inform ends the story in an every-turn rule, before the rule
+    /// that prints TextWorld's extra infos, so TextWorld keeps the previous step's).
+    fn infos_world(&self) -> &World {
+        match (&self.before_turn, self.lost) {
+            (Some(p), true) => &p.world,
+            _ => &self.world,
+        }
     }
 
     /// What `inventory` would print now.
@@ -332,7 +348,7 @@ impl Session {
     /// [`Session::inventory`] into `out` (cleared first); no allocation once `out` has grown.
     pub fn inventory_into(&self, out: &mut String) {
         out.clear();
-        text::inventory(&self.game, &self.world, out);
+        text::inventory(&self.game, self.infos_world(), out);
     }
 
     /// The remaining winning policy as commands (TextWorld's `policy_commands`): the open
@@ -620,6 +636,8 @@ impl Session {
             self.score += gained;
             out.reward = gained;
             out.score = self.score;
+        }
+        if gained != 0 && !lost {
             // "take X from Y" reports through Inform's removing action, which ends with one more
             // line break.
             feedback.push_str(if custom { "\n\n\n\n" } else { "\n\n\n" });
@@ -634,13 +652,14 @@ impl Session {
             }
         }
         if lost {
+            // The story ends in the every-turn rules: the turn sequence stops there, before
+            // time advances (the turn is not counted) and before the score notification.
             self.lost = true;
+            self.turns -= 1;
             out.lost = true;
             out.done = true;
             out.intermediate_reward = -1;
-            if gained == 0 {
-                feedback.push_str("\n\n\n");
-            }
+            feedback.push_str("\n\n\n");
             text::lost_text(self.score, self.game.max_score(), self.turns, &mut feedback);
         }
         // TextWorld's clean feedback is stripped: a description that ends in blank lines (a
@@ -697,8 +716,11 @@ impl Session {
                         let mut next = w.clone();
                         next.apply(&g.rules[a.rule as usize], &a.args);
                         let mut s = String::new();
-                        text::room_description(g, &next, dest, &mut s);
-                        (s, Some(a), false)
+                        let floor = text::room_description(g, &next, dest, &mut s);
+                        // A room description that ends with the room's own text (not with
+                        // the things on the floor) ends with one more line break before a
+                        // score notice, as the report of `take X from Y` does.
+                        (s, Some(a), !floor)
                     }
                     None => {
                         let door = w

@@ -272,8 +272,9 @@ pub fn drop_line_leading_spaces(s: &mut String) {
     *s = out;
 }
 
-/// `-= Room Name =-\n{desc}` plus the things on the floor: what `look` prints.
-pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut String) {
+/// `-= Room Name =-\n{desc}` plus the things on the floor: what `look` prints. Returns whether
+/// things on the floor were listed (the text then ends with them).
+pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut String) -> bool {
     out.push_str("-= ");
     title_case(game.name(room), out);
     out.push_str(" =-\n");
@@ -293,6 +294,7 @@ pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut St
         out.push_str(" on the floor.");
     }
     let _ = start;
+    !things.is_empty()
 }
 
 fn title_case(s: &str, out: &mut String) {

@@ -77,3 +77,49 @@ fn a_game_without_the_players_room_is_reported_and_the_other_files_still_replay(
     let report = results[1].as_ref().expect("g1 loads");
     assert!(report.passed() && report.steps == 60);
 }
+
+/// The games of other shapes than the thesis' (`conformance/textworld-wide/`, listed with their
+/// tw-make commands in CONFORMANCE.md): larger worlds, parallel quests, quest breadth, a
+/// one-room world, coin collectors of 30 and 100 rooms, tw-simple and tw-treasure_hunter won
+/// and lost. Every logic field of every step and probe is equal, except in the two games whose
+/// names share words across two nouns (`chest` / `formless chest`, `passkey` / `cuboid
+/// passkey`), where Inform's disambiguation of two ambiguous nouns is not all copied
+/// (CONFORMANCE.md, known deviation 2): there only probes of such commands may differ, and no
+/// more than they do now.
+#[test]
+fn wider_games_replay_with_equal_logic() {
+    use agir_text::conformance::load;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance/textworld-wide");
+    let mut games: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".game.json"))
+        .collect();
+    games.sort();
+    assert!(games.len() >= 14, "{} games", games.len());
+    let known: &[(&str, usize)] = &[("par-1", 1), ("par-2", 14)];
+    for g in &games {
+        let case = load(g).unwrap_or_else(|e| panic!("{e}"));
+        let r = replay(&case);
+        let logic: Vec<_> = r.logic.iter().map(|(f, d)| (*f, d.count)).collect();
+        println!(
+            "{}: {} steps, {} probes, logic {logic:?}, {} text",
+            case.name,
+            r.steps,
+            r.probes,
+            r.text_count()
+        );
+        match known.iter().find(|k| k.0 == case.name) {
+            Some((_, most)) => {
+                assert!(
+                    logic
+                        .iter()
+                        .all(|(f, n)| *f == "probe logic_action" && n <= most),
+                    "{}: {logic:?}",
+                    case.name
+                );
+            }
+            None => assert!(r.passed(), "{}: logic differences {logic:?}", case.name),
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! The winning policy against TextWorld's own: `conformance/textworld/policy-walks.jsonl.gz`
-//! holds, for the shipped games, recorded games of other shapes (`conformance/textworld-wide/`)
-//! and games of agir-text's generator, TextWorld 1.7.0's `policy_commands` at the start and
+//! holds, for the shipped games, recorded games of other shapes (`conformance/textworld-wide/`),
+//! tw-make's challenge games (`conformance/textworld-policy/`: tw-simple, tw-treasure_hunter,
+//! tw-coin_collector up to 100 rooms) and games of agir-text's generator, TextWorld 1.7.0's `policy_commands` at the start and
 //! after every action of random walks and of the walkthrough (written by
 //! `scripts/textworld_policy_oracle.py`, TextWorld's `GameProgression` alone). The session
 //! plays the same commands and must give the same policy, in the same order, at every step.
@@ -34,9 +35,12 @@ fn game(name: &str) -> Game {
     if let Some((_, json, _, _)) = shipped().into_iter().find(|s| s.0 == name) {
         return Game::from_json_str(json).unwrap();
     }
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("conformance/textworld-wide")
-        .join(format!("{name}.game.json"));
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance");
+    let path = ["textworld-wide", "textworld-policy"]
+        .iter()
+        .map(|d| dir.join(d).join(format!("{name}.game.json")))
+        .find(|p| p.exists())
+        .unwrap_or_else(|| panic!("no game `{name}` in conformance/textworld-wide or -policy"));
     Game::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 

@@ -123,13 +123,26 @@ fn expand_textworld(paths: &[PathBuf]) -> Vec<Result<PathBuf, String>> {
     out
 }
 
-fn clip(s: &str) -> String {
+/// Two long texts cut to the part where they first differ (with some context before it).
+fn clip_pair(expected: &str, got: &str) -> (String, String) {
     const MAX: usize = 160;
-    if s.chars().count() <= MAX {
-        s.to_string()
-    } else {
-        format!("{}...", s.chars().take(MAX).collect::<String>())
-    }
+    const BEFORE: usize = 40;
+    let (a, b): (Vec<char>, Vec<char>) = (expected.chars().collect(), got.chars().collect());
+    let first = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let start = first.saturating_sub(BEFORE);
+    let cut = |v: &[char]| {
+        let end = (start + MAX).min(v.len());
+        let mut s = String::new();
+        if start > 0 {
+            s.push_str("...");
+        }
+        s.extend(&v[start.min(v.len())..end]);
+        if end < v.len() {
+            s.push_str("...");
+        }
+        s
+    };
+    (cut(&a), cut(&b))
 }
 
 fn textworld_report(
@@ -171,12 +184,10 @@ fn textworld_report(
     }
     for d in r.logic.values().chain(r.text.values()) {
         for e in &d.examples {
+            let (expected, got) = clip_pair(&e.expected, &e.got);
             println!(
-                "      {} at {}: expected {}, got {}",
-                e.field,
-                e.at,
-                clip(&e.expected),
-                clip(&e.got)
+                "      {} at {}: expected {expected}, got {got}",
+                e.field, e.at
             );
         }
     }
