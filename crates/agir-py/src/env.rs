@@ -477,9 +477,10 @@ impl PyEnv {
         }
     }
 
-    /// Text games: `(description, inventory, admissible commands, score, max score, won)`.
+    /// Text games: `(description, inventory, admissible commands, score, max score, won,
+    /// lost)`.
     #[allow(clippy::type_complexity)]
-    fn text_state(&self) -> PyResult<(String, String, Vec<String>, i64, i64, bool)> {
+    fn text_state(&self) -> PyResult<(String, String, Vec<String>, i64, i64, bool, bool)> {
         match &self.env {
             AnyEnv::Text(g) => {
                 let s = g.env.session();
@@ -490,6 +491,7 @@ impl PyEnv {
                     s.score(),
                     g.env.game().max_score(),
                     s.won(),
+                    s.lost(),
                 ))
             }
             _ => Err(PyValueError::new_err(format!(

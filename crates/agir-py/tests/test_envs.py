@@ -196,6 +196,7 @@ def test_text_games_in_the_manner_of_textworld_gym():
     assert masked and masked == set(admissible) & set(commands)
     obs, reward, terminated, truncated, info = env.step(sorted(masked)[0])
     assert isinstance(obs, str) and "score" in info and "won" in info
+    assert info["lost"] is False
     with pytest.raises(ValueError, match="not one of the game"):
         env.step("dance wildly")
 

@@ -385,7 +385,8 @@ class TextWorldEnv(AgirEnv):
     (text); actions are indices into :attr:`commands` (the verb-object commands, or the
     templates' with ``actions="templates"``), or a command string of that list;
     ``info`` holds ``admissible_commands``, ``action_mask``, ``description``, ``inventory``,
-    ``score``, ``max_score`` and ``won``. Parameters: ``game`` (a tw-make game file) or the
+    ``score``, ``max_score``, ``won`` and ``lost`` (tw-simple's and tw-treasure_hunter's games
+    can be lost). Parameters: ``game`` (a tw-make game file) or the
     generator's (``world_size``, ``nb_objects``, ``quest_length``, ``game_seed``...),
     ``actions``, ``reward``, ``max_steps`` (``tokens`` sizes the token observation agir's
     learners read; the Python observation is the text)."""
@@ -414,7 +415,7 @@ class TextWorldEnv(AgirEnv):
         return obs
 
     def _text_info(self, info: dict) -> None:
-        description, inventory, admissible, score, max_score, won = self._env.text_state()
+        description, inventory, admissible, score, max_score, won, lost = self._env.text_state()
         info.update(
             description=description,
             inventory=inventory,
@@ -422,6 +423,7 @@ class TextWorldEnv(AgirEnv):
             score=score,
             max_score=max_score,
             won=won,
+            lost=lost,
         )
 
     def _reset_info(self) -> dict:
