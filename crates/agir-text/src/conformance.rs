@@ -199,6 +199,17 @@ pub fn companions(game: &Path) -> (PathBuf, PathBuf) {
     )
 }
 
+/// The games of a folder of traces: its `*.game.json` files, sorted.
+pub fn games_in(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut games: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.to_string_lossy().ends_with(".game.json"))
+        .collect();
+    games.sort();
+    Ok(games)
+}
+
 /// Loads a case from its game file (`X.game.json`), with `X.trace.jsonl` (or
 /// `X.trace.jsonl.gz`) and, if present, `X.probes.json.gz` beside it.
 pub fn load(game_path: &Path) -> Result<Case, TraceError> {

@@ -278,7 +278,6 @@ pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut St
     out.push_str("-= ");
     title_case(game.name(room), out);
     out.push_str(" =-\n");
-    let start = out.len();
     let mut body = String::new();
     if let Some(d) = game.desc(room) {
         render(d, game, world, &mut body);
@@ -293,7 +292,6 @@ pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut St
         list(game, &things, out);
         out.push_str(" on the floor.");
     }
-    let _ = start;
     !things.is_empty()
 }
 

@@ -52,12 +52,7 @@ fn a_game_without_the_players_room_is_reported_and_the_other_files_still_replay(
     std::fs::write(dir.join("g1.trace.jsonl"), trace).unwrap();
     std::fs::write(dir.join("g1.probes.json.gz"), probes).unwrap();
 
-    let mut games: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.to_string_lossy().ends_with(".game.json"))
-        .collect();
-    games.sort();
+    let games = agir_text::conformance::games_in(&dir).unwrap();
     let results: Vec<_> = games.iter().map(|g| load(g).map(|c| replay(&c))).collect();
     let _ = std::fs::remove_dir_all(&dir);
 
@@ -90,12 +85,7 @@ fn a_game_without_the_players_room_is_reported_and_the_other_files_still_replay(
 fn wider_games_replay_with_equal_logic() {
     use agir_text::conformance::load;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance/textworld-wide");
-    let mut games: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.to_string_lossy().ends_with(".game.json"))
-        .collect();
-    games.sort();
+    let games = agir_text::conformance::games_in(&dir).unwrap();
     assert!(games.len() >= 14, "{} games", games.len());
     let known: &[(&str, usize)] = &[("par-1", 1), ("par-2", 14)];
     for g in &games {

@@ -354,12 +354,6 @@ fn infos(rng: &mut Pcg64Mcg, layout: &Layout) -> Vec<(String, InfoJson)> {
     out
 }
 
-/// South and east facts written as their canonical north/west forms, as TextWorld writes
-/// quest actions.
-fn canonical(f: Fact) -> Fact {
-    f.canonical()
-}
-
 fn fact_to_json(game: &Game, f: Fact) -> FactJson {
     FactJson {
         name: f.pred().name().to_string(),
@@ -385,14 +379,16 @@ fn grounded(game: &Game, a: &ActionInst) -> (Vec<Fact>, Vec<Fact>) {
     let mut pre = Vec::new();
     let mut post = Vec::new();
     for at in &r.pre {
-        let f = canonical(ground(at, &a.args));
+        // South and east facts in their canonical north/west forms, as TextWorld writes quest
+        // actions.
+        let f = ground(at, &a.args).canonical();
         push_unique(&mut pre, f);
         if at.kept {
             push_unique(&mut post, f);
         }
     }
     for at in &r.post {
-        push_unique(&mut post, canonical(ground(at, &a.args)));
+        push_unique(&mut post, ground(at, &a.args).canonical());
     }
     (pre, post)
 }
@@ -619,7 +615,7 @@ fn win_facts(game: &Game, path: &[ActionInst], end: &World) -> Vec<Fact> {
     let mut win = grounded(game, path.last().expect("a quest has an action")).1;
     for f in end.facts() {
         if !game.initial.has(*f) {
-            push_unique(&mut win, canonical(*f));
+            push_unique(&mut win, f.canonical());
         }
     }
     win

@@ -24,7 +24,7 @@ use crate::state::{ActionInst, World};
 use tree::{Act, Elem, Tree};
 
 /// The facts a sequence has changed so far, over an unchanged world.
-#[derive(Clone, Default)]
+#[derive(Clone, Debug, Default)]
 struct Overlay {
     added: Vec<Fact>,
     gone: Vec<Fact>,
@@ -187,16 +187,10 @@ fn shorter_policy(policy: &[Arc<Act>], world: &World, s: &mut Scratch) -> Option
 }
 
 /// Buffers the updates reuse.
-#[derive(Default)]
+#[derive(Debug, Default)]
 struct Scratch {
     prefix: Overlay,
     overlay: Overlay,
-}
-
-impl std::fmt::Debug for Scratch {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Scratch")
-    }
 }
 
 /// One quest's progress.

@@ -92,20 +92,10 @@ fn expand_textworld(paths: &[PathBuf]) -> Vec<Result<PathBuf, String>> {
     for p in paths {
         let n = p.to_string_lossy().to_string();
         if p.is_dir() {
-            let entries = match std::fs::read_dir(p) {
-                Ok(entries) => entries,
-                Err(e) => {
-                    out.push(Err(format!("ERROR {n}: cannot read the folder: {e}")));
-                    continue;
-                }
-            };
-            let mut files: Vec<PathBuf> = entries
-                .flatten()
-                .map(|e| e.path())
-                .filter(|f| f.to_string_lossy().ends_with(".game.json"))
-                .collect();
-            files.sort();
-            out.extend(files.into_iter().map(Ok));
+            match agir_text::conformance::games_in(p) {
+                Ok(files) => out.extend(files.into_iter().map(Ok)),
+                Err(e) => out.push(Err(format!("ERROR {n}: cannot read the folder: {e}"))),
+            }
         } else if n.ends_with(".game.json") {
             out.push(Ok(p.clone()));
         } else if let Some(stem) = n.strip_suffix(".trace.jsonl") {
