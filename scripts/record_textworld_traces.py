@@ -227,14 +227,17 @@ def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=5
             p = ngs["policy_commands"]
             return 0 < len(p) <= left
 
+        # TextWorld's policy can be empty before the end (tw-cooking with --drop): then a
+        # random admissible command stands in for the walkthrough's next one.
+        fallback = policy[0] if policy else rng.choice(adm)
         choice = None
         if forced is not None:
             choice = (forced[step]["kind"], forced[step]["command"])
         elif end == "lose" and step == steps:
             losing = [c for c in adm if acceptable(c)]
-            choice = ("losing", losing[0]) if losing else ("walkthrough", policy[0])
+            choice = ("losing", losing[0]) if losing else ("walkthrough", fallback)
         elif len(policy) > left:
-            choice = ("walkthrough", policy[0])
+            choice = ("walkthrough", fallback)
         else:
             kinds = ["inadmissible_46"] * 9 + ["admissible"] * 7 + ["inadmissible_2arg"] * 2 + ["walkthrough"] * 2
             for _ in range(50):
@@ -254,7 +257,7 @@ def record(seed, out_dir, catalog, forced=None, tw_make=DEFAULT_TW_MAKE, steps=5
                     choice = (kind, c)
                     break
             if choice is None:
-                choice = ("walkthrough", policy[0])
+                choice = ("walkthrough", fallback)
         kind, command = choice
         gs, _, _ = env.step(command)
         raw = gs["feedback"]

@@ -424,9 +424,14 @@ fn compare_line(
         &s.admissible_commands(),
     );
     rec.cmp(&at, "score", &line.score, &s.score());
-    rec.cmp(&at, "won", &line.won, &s.won());
-    rec.cmp(&at, "done", &line.done, &(s.won() || s.lost()));
-    rec.cmp(&at, "lost", &line.lost, &s.lost());
+    // TextWorld's flags say whether this step's text ends the game (`*** The End ***` or
+    // `*** You lost! ***` in it): false again for the steps after the end, which Inform answers
+    // with its final question.
+    let ended_here = out.is_some_and(|o| o.turn_taken);
+    let (won, lost) = (s.won() && ended_here, s.lost() && ended_here);
+    rec.cmp(&at, "won", &line.won, &won);
+    rec.cmp(&at, "done", &line.done, &(won || lost));
+    rec.cmp(&at, "lost", &line.lost, &lost);
     if let Some(o) = out {
         rec.cmp(&at, "reward", &line.reward, &o.reward);
         rec.cmp(

@@ -41,7 +41,7 @@ pub enum GameError {
         name: String,
     },
     /// `KB.logic` holds rules this engine does not implement.
-    #[error("the game's KB.logic has rules this engine does not implement (only TextWorld 1.7.0's standard rule set is supported): {}", rules.join("; "))]
+    #[error("the game's KB.logic has rules this engine does not implement (TextWorld 1.7.0's standard rule set and tw-cooking's are supported): {}", rules.join("; "))]
     UnsupportedRules {
         /// The rule definitions not supported.
         rules: Vec<String>,

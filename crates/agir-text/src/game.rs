@@ -6,10 +6,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::error::GameError;
-use crate::logic::{
-    check_supported, rules_in_logic, standard_rules, EntityId, Fact, Pred, Rule, TemplatePart, Ty,
-    NONE,
-};
+use crate::logic::{game_rules, EntityId, Fact, Pred, Rule, TemplatePart, Ty, NONE};
 use crate::state::{for_each_match, ActionInst, World, MAX_PARAMS};
 use crate::text::{inform_quotes, parse_text, Node};
 
@@ -34,6 +31,9 @@ struct RawInfo {
     desc: Option<String>,
     #[serde(default)]
     indefinite: Option<String>,
+    /// More words Inform understands as the thing (`recipe` for the cookbook).
+    #[serde(default)]
+    synonyms: Option<Vec<String>>,
 }
 
 #[derive(Deserialize)]
@@ -150,6 +150,13 @@ pub(crate) struct RuleIds {
     pub examine_s: Option<usize>,
     pub examine_c: Option<usize>,
     pub examine_d: Option<usize>,
+    pub drink: Option<usize>,
+    /// slice, dice, chop.
+    pub cut: [Option<usize>; 3],
+    /// `cook/{oven,toaster,stove}/{burned,cooked/raw,cooked/needs_cooking}`.
+    pub cook: [[Option<usize>; 3]; 3],
+    /// `make/recipe/1` to `make/recipe/5`.
+    pub make: [Option<usize>; 5],
     /// north, south, east, west.
     pub go: [Option<usize>; 4],
 }
@@ -170,10 +177,19 @@ pub struct Game {
     walkthrough: Vec<String>,
     /// Placeholder slot of each role name per rule: `slots[rule][role]`.
     pub(crate) slots: Vec<[u8; ROLES.len()]>,
+    /// A cooking game (tw-cooking): its logic has the cooking rules, and Inform the verbs
+    /// `cook`, `slice`, `dice`, `chop`, `cut`, `drink` and `prepare meal`.
+    pub(crate) cooking: bool,
+    /// The player's carrying capacity where it is limited (tw-cooking's `--drop`: one slot
+    /// entity per place in the hands), else 0.
+    pub(crate) slots_count: usize,
 }
 
 /// Placeholder names the engine binds by role.
-pub(crate) const ROLES: [&str; 11] = ["P", "I", "r", "r'", "o", "c", "s", "d", "k", "f", "t"];
+pub(crate) const ROLES: [&str; 16] = [
+    "P", "I", "r", "r'", "o", "c", "s", "d", "k", "f", "t", "oven", "toaster", "stove", "meal",
+    "RECIPE",
+];
 
 /// Index of a role name in [`ROLES`].
 pub(crate) fn role(name: &str) -> usize {
@@ -219,7 +235,9 @@ impl Game {
                 id: id.clone(),
                 ty: info.ty.clone(),
             })?;
-            let name = info.name.clone();
+            // The cooking games' recipe and ingredients have an empty name: TextWorld lists
+            // them among no names (they are never in play).
+            let name = info.name.clone().filter(|n| !n.is_empty());
             let indefinite = match &info.indefinite {
                 Some(a) => a.clone(),
                 None => {
@@ -261,10 +279,14 @@ impl Game {
         }
         // Vocabulary.
         let mut vocab: Vec<String> = Vec::new();
-        for (e, d) in entities.iter_mut().zip(descs) {
+        for ((e, d), (_, info)) in entities.iter_mut().zip(descs).zip(&raw.infos) {
             e.desc = d;
             if let Some(n) = &e.name {
-                for w in n.split_whitespace() {
+                let synonyms = info.synonyms.iter().flatten();
+                for w in n
+                    .split_whitespace()
+                    .chain(synonyms.flat_map(|s| s.split_whitespace()))
+                {
                     let w = dict_word(w);
                     let i = match vocab.iter().position(|v| *v == w) {
                         Some(i) => i,
@@ -281,18 +303,23 @@ impl Game {
         }
         let types: Vec<Ty> = entities.iter().map(|e| e.ty).collect();
         let fact = |f: &RawFact, place: &str| -> Result<Fact, GameError> {
-            let p = Pred::parse(&f.name).ok_or_else(|| GameError::UnknownPredicate {
-                place: place.to_string(),
-                name: f.name.clone(),
-            })?;
-            if f.arguments.len() != p.arity() {
-                return Err(GameError::Unsupported(format!(
-                    "{place}: `{}` with {} arguments (it takes {})",
-                    f.name,
-                    f.arguments.len(),
-                    p.arity()
-                )));
-            }
+            let n = f.arguments.len();
+            let p = match Pred::parse(&f.name, n) {
+                Some(p) => p,
+                None => {
+                    return Err(match (1..=3).find_map(|k| Pred::parse(&f.name, k)) {
+                        Some(other) => GameError::Unsupported(format!(
+                            "{place}: `{}` with {n} arguments (it takes {})",
+                            f.name,
+                            other.arity()
+                        )),
+                        None => GameError::UnknownPredicate {
+                            place: place.to_string(),
+                            name: f.name.clone(),
+                        },
+                    })
+                }
+            };
             let mut a = [NONE; 3];
             for (i, v) in f.arguments.iter().enumerate() {
                 a[i] = id_of(&v.name).ok_or_else(|| GameError::UnknownEntity {
@@ -310,33 +337,9 @@ impl Game {
             .collect::<Result<Vec<_>, _>>()?;
         check_player_room(&world, player, &entities)?;
         // Rules.
-        let rules: Vec<Rule> = match &raw.KB {
-            Some(kb) => {
-                check_supported(&kb.logic)?;
-                let present = rules_in_logic(&kb.logic);
-                standard_rules()
-                    .into_iter()
-                    .filter(|r| {
-                        present
-                            .iter()
-                            .any(|p| p.starts_with(&format!("{} ::", r.name)))
-                    })
-                    .collect()
-            }
-            None => standard_rules(),
-        };
-        // Fix reverse indices after filtering.
-        let all = standard_rules();
-        let mut rules = rules;
-        let names: Vec<String> = rules.iter().map(|r| r.name.clone()).collect();
-        for r in rules.iter_mut() {
-            r.reverse = all
-                .iter()
-                .find(|a| a.name == r.name)
-                .and_then(|a| a.reverse)
-                .and_then(|i| names.iter().position(|n| *n == all[i].name));
-        }
+        let rules = game_rules(raw.KB.as_ref().map(|kb| kb.logic.as_str()))?;
         let find = |n: &str| rules.iter().position(|r| r.name == n);
+        let cooking = rules.iter().any(|r| r.name.starts_with("make/recipe/"));
         let ids = RuleIds {
             take: find("take"),
             drop: find("drop"),
@@ -360,6 +363,13 @@ impl Game {
             examine_s: find("examine/s"),
             examine_c: find("examine/c"),
             examine_d: find("examine/d"),
+            drink: find("drink"),
+            cut: [find("slice"), find("dice"), find("chop")],
+            cook: ["oven", "toaster", "stove"].map(|h| {
+                ["burned", "cooked/raw", "cooked/needs_cooking"]
+                    .map(|k| find(&format!("cook/{h}/{k}")))
+            }),
+            make: [1, 2, 3, 4, 5].map(|n| find(&format!("make/recipe/{n}"))),
             go: [
                 find("go/north"),
                 find("go/south"),
@@ -447,6 +457,7 @@ impl Game {
             )));
         }
         let n = entities.len();
+        let slots_count = types.iter().filter(|t| **t == Ty::Slot).count();
         Ok(Game {
             entities,
             types,
@@ -460,6 +471,8 @@ impl Game {
             objective: inform_quotes(&raw.objective).into_owned(),
             walkthrough: raw.metadata.walkthrough,
             slots,
+            cooking,
+            slots_count,
         })
     }
 

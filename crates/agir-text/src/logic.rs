@@ -11,7 +11,9 @@ use crate::error::GameError;
 /// An entity's index in its game (the order of the game's `infos`).
 pub type EntityId = u8;
 
-/// Entity types: `t > o > {k, f}`, `t > {c, s, d}`, and the untyped `r`, `P`, `I`.
+/// Entity types: `t > o > {k, f}`, `t > {c, s, d}`, and the untyped `r`, `P`, `I`; the
+/// cooking games (tw-cooking) add `c > {oven, toaster}`, `s > stove`, `f > meal`,
+/// `t > ingredient` and the untyped `RECIPE`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Ty {
     /// Thing.
@@ -34,6 +36,20 @@ pub enum Ty {
     P,
     /// The inventory.
     I,
+    /// An oven (a container that roasts).
+    Oven,
+    /// A toaster, TextWorld's BBQ (a container that grills).
+    Toaster,
+    /// A stove (a supporter that fries).
+    Stove,
+    /// The meal a recipe makes.
+    Meal,
+    /// A recipe's ingredient: which food, cooked and cut how.
+    Ingredient,
+    /// The recipe.
+    Recipe,
+    /// One place in the player's hands (tw-cooking's `--drop`: a limited inventory).
+    Slot,
 }
 
 impl Ty {
@@ -50,6 +66,13 @@ impl Ty {
             "r" => Ty::R,
             "P" => Ty::P,
             "I" => Ty::I,
+            "oven" => Ty::Oven,
+            "toaster" => Ty::Toaster,
+            "stove" => Ty::Stove,
+            "meal" => Ty::Meal,
+            "ingredient" => Ty::Ingredient,
+            "RECIPE" => Ty::Recipe,
+            "slot" => Ty::Slot,
             _ => return None,
         })
     }
@@ -67,14 +90,35 @@ impl Ty {
             Ty::R => "r",
             Ty::P => "P",
             Ty::I => "I",
+            Ty::Oven => "oven",
+            Ty::Toaster => "toaster",
+            Ty::Stove => "stove",
+            Ty::Meal => "meal",
+            Ty::Ingredient => "ingredient",
+            Ty::Recipe => "RECIPE",
+            Ty::Slot => "slot",
         }
     }
 
     fn parent(self) -> Option<Ty> {
         match self {
-            Ty::O | Ty::C | Ty::S | Ty::D => Some(Ty::T),
+            Ty::O | Ty::C | Ty::S | Ty::D | Ty::Ingredient => Some(Ty::T),
             Ty::K | Ty::F => Some(Ty::O),
+            Ty::Oven | Ty::Toaster => Some(Ty::C),
+            Ty::Stove => Some(Ty::S),
+            Ty::Meal => Some(Ty::F),
             _ => None,
+        }
+    }
+
+    /// The standard kind a type behaves as in Inform's world model: an oven is a container, a
+    /// stove a supporter, a meal a food; the standard types are their own kind.
+    pub fn kind(self) -> Ty {
+        match self {
+            Ty::Oven | Ty::Toaster => Ty::C,
+            Ty::Stove => Ty::S,
+            Ty::Meal => Ty::F,
+            t => t,
         }
     }
 
@@ -120,9 +164,37 @@ pub enum Pred {
     SouthOfD,
     EastOfD,
     WestOfD,
+    Consumed,
+    Inedible,
+    NeedsCooking,
+    Raw,
+    Cooked,
+    Burned,
+    Roasted,
+    Fried,
+    Grilled,
+    Uncut,
+    Chopped,
+    Sliced,
+    Diced,
+    Sharp,
+    Drinkable,
+    Cookable,
+    Cuttable,
+    Base,
+    Ingredient1,
+    Ingredient2,
+    Ingredient3,
+    Ingredient4,
+    Ingredient5,
+    Used,
+    CookingLocation,
+    Out,
+    /// `free(slot)`: a free place in the player's hands (`free(r, r')` is [`Pred::Free`]).
+    FreeSlot,
 }
 
-const PREDS: [(Pred, &str, u8); 19] = [
+const PREDS: [(Pred, &str, u8); 46] = [
     (Pred::At, "at", 2),
     (Pred::In, "in", 2),
     (Pred::On, "on", 2),
@@ -142,12 +214,43 @@ const PREDS: [(Pred, &str, u8); 19] = [
     (Pred::SouthOfD, "south_of/d", 3),
     (Pred::EastOfD, "east_of/d", 3),
     (Pred::WestOfD, "west_of/d", 3),
+    (Pred::Consumed, "consumed", 1),
+    (Pred::Inedible, "inedible", 1),
+    (Pred::NeedsCooking, "needs_cooking", 1),
+    (Pred::Raw, "raw", 1),
+    (Pred::Cooked, "cooked", 1),
+    (Pred::Burned, "burned", 1),
+    (Pred::Roasted, "roasted", 1),
+    (Pred::Fried, "fried", 1),
+    (Pred::Grilled, "grilled", 1),
+    (Pred::Uncut, "uncut", 1),
+    (Pred::Chopped, "chopped", 1),
+    (Pred::Sliced, "sliced", 1),
+    (Pred::Diced, "diced", 1),
+    (Pred::Sharp, "sharp", 1),
+    (Pred::Drinkable, "drinkable", 1),
+    (Pred::Cookable, "cookable", 1),
+    (Pred::Cuttable, "cuttable", 1),
+    (Pred::Base, "base", 2),
+    (Pred::Ingredient1, "ingredient_1", 1),
+    (Pred::Ingredient2, "ingredient_2", 1),
+    (Pred::Ingredient3, "ingredient_3", 1),
+    (Pred::Ingredient4, "ingredient_4", 1),
+    (Pred::Ingredient5, "ingredient_5", 1),
+    (Pred::Used, "used", 1),
+    (Pred::CookingLocation, "cooking_location", 2),
+    (Pred::Out, "out", 2),
+    (Pred::FreeSlot, "free", 1),
 ];
 
 impl Pred {
-    /// Parses a predicate name.
-    pub fn parse(s: &str) -> Option<Pred> {
-        PREDS.iter().find(|p| p.1 == s).map(|p| p.0)
+    /// Parses a predicate name with its number of arguments (`free` with one is the cooking
+    /// games' free slot, with two a free passage).
+    pub fn parse(s: &str, arity: usize) -> Option<Pred> {
+        PREDS
+            .iter()
+            .find(|p| p.1 == s && p.2 as usize == arity)
+            .map(|p| p.0)
     }
     /// The predicate's TWL name.
     pub fn name(self) -> &'static str {
@@ -398,15 +501,17 @@ fn parse_atom(text: &str, params: &mut Vec<(String, Ty)>, rule: &str) -> Result<
     }
     let open = t.find('(').ok_or_else(|| bad("an atom has no `(`"))?;
     let name = &t[..open];
-    let pred = Pred::parse(name).ok_or_else(|| bad(&format!("unknown predicate `{name}`")))?;
     let inner = t[open + 1..]
         .strip_suffix(')')
         .ok_or_else(|| bad("an atom has no closing `)`"))?;
     let mut args = [NONE; 3];
     let parts: Vec<&str> = inner.split(',').map(str::trim).collect();
-    if parts.len() != pred.arity() {
-        return Err(bad(&format!("`{name}` takes {} arguments", pred.arity())));
-    }
+    let pred = Pred::parse(name, parts.len()).ok_or_else(|| {
+        bad(&format!(
+            "unknown predicate `{name}` with {} arguments",
+            parts.len()
+        ))
+    })?;
     for (i, p) in parts.iter().enumerate() {
         let (pname, ty) = match p.split_once(':') {
             Some((n, t)) => (n.trim(), Ty::parse(t.trim())),
@@ -509,30 +614,120 @@ pub fn rules_in_logic(logic: &str) -> Vec<String> {
     out
 }
 
-/// The standard rule set as parsed rules, with their templates and reverses.
-pub fn standard_rules() -> Vec<Rule> {
-    let mut defs: Vec<&str> = SUPPORTED_RULES.to_vec();
-    defs.push(EXAMINE_T.0);
+/// The rules the cooking games (tw-cooking) add to or change in the standard set, with their
+/// command templates, as TextWorld 1.7.0's `tw_cooking` logic writes them (`eat` needs the
+/// food edible and makes it consumed; `examine/I` is written with `at(o, I)`, so it never
+/// applies). `make/recipe/N` uses the alias `player_in_cooking_location(P, r)`, which
+/// [`expand_aliases`] replaces by its definition.
+pub const COOKING_RULES: [(&str, &str); 20] = [
+    ("examine/I :: at(o, I) -> at(o, I)", "examine {o}"),
+    ("eat :: in(f, I) & edible(f) -> consumed(f)", "eat {f}"),
+    ("drink :: in(f, I) & drinkable(f) -> consumed(f)", "drink {f}"),
+    ("slice :: $in(f, I) & $in(o, I) & $sharp(o) & uncut(f) -> sliced(f)", "slice {f} with {o}"),
+    ("dice :: $in(f, I) & $in(o, I) & $sharp(o) & uncut(f) -> diced(f)", "dice {f} with {o}"),
+    ("chop :: $in(f, I) & $in(o, I) & $sharp(o) & uncut(f) -> chopped(f)", "chop {f} with {o}"),
+    ("cook/oven/burned :: $at(P, r) & $at(oven, r) & $in(f, I) & cooked(f) & edible(f) -> burned(f) & inedible(f)", "cook {f} with {oven}"),
+    ("cook/oven/cooked/raw :: $at(P, r) & $at(oven, r) & $in(f, I) & raw(f) -> roasted(f) & cooked(f)", "cook {f} with {oven}"),
+    ("cook/oven/cooked/needs_cooking :: $at(P, r) & $at(oven, r) & $in(f, I) & needs_cooking(f) & inedible(f) -> roasted(f) & edible(f) & cooked(f)", "cook {f} with {oven}"),
+    ("cook/toaster/burned :: $at(P, r) & $at(toaster, r) & $in(f, I) & cooked(f) & edible(f) -> burned(f) & inedible(f)", "cook {f} with {toaster}"),
+    ("cook/toaster/cooked/raw :: $at(P, r) & $at(toaster, r) & $in(f, I) & raw(f) -> grilled(f) & cooked(f)", "cook {f} with {toaster}"),
+    ("cook/toaster/cooked/needs_cooking :: $at(P, r) & $at(toaster, r) & $in(f, I) & needs_cooking(f) & inedible(f) -> grilled(f) & edible(f) & cooked(f)", "cook {f} with {toaster}"),
+    ("cook/stove/burned :: $at(P, r) & $at(stove, r) & $in(f, I) & cooked(f) & edible(f) -> burned(f) & inedible(f)", "cook {f} with {stove}"),
+    ("cook/stove/cooked/raw :: $at(P, r) & $at(stove, r) & $in(f, I) & raw(f) -> fried(f) & cooked(f)", "cook {f} with {stove}"),
+    ("cook/stove/cooked/needs_cooking :: $at(P, r) & $at(stove, r) & $in(f, I) & needs_cooking(f) & inedible(f) -> fried(f) & edible(f) & cooked(f)", "cook {f} with {stove}"),
+    ("make/recipe/1 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & $out(meal, RECIPE) -> in(meal, I) & edible(meal) & used(f) & raw(meal)", "prepare meal"),
+    ("make/recipe/2 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & $out(meal, RECIPE) -> in(meal, I) & edible(meal) & used(f) & used(f') & raw(meal)", "prepare meal"),
+    ("make/recipe/3 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & in(f'', I) & $ingredient_3(f'') & $out(meal, RECIPE) -> in(meal, I) & edible(meal) & used(f) & used(f') & used(f'') & raw(meal)", "prepare meal"),
+    ("make/recipe/4 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & in(f'', I) & $ingredient_3(f'') & in(f''', I) & $ingredient_4(f''') & $out(meal, RECIPE) -> in(meal, I) & edible(meal) & used(f) & used(f') & used(f'') & used(f''') & raw(meal)", "prepare meal"),
+    ("make/recipe/5 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & in(f'', I) & $ingredient_3(f'') & in(f''', I) & $ingredient_4(f''') & in(f'''', I) & $ingredient_5(f'''') & $out(meal, RECIPE) -> in(meal, I) & edible(meal) & used(f) & used(f') & used(f'') & used(f''') & used(f'''') & raw(meal)", "prepare meal"),
+];
+
+/// The rules of the cooking games made with `--drop` (a limited inventory): taking fills one
+/// of the player's slots, dropping, putting, inserting, eating and drinking free one.
+pub const COOKING_DROP_RULES: [(&str, &str); 12] = [
+    ("take :: $at(P, r) & at(o, r) & free(slot) -> in(o, I) & used(slot)", "take {o}"),
+    ("drop :: $at(P, r) & in(o, I) & used(slot) -> at(o, r) & free(slot)", "drop {o}"),
+    ("take/c :: $at(P, r) & $at(c, r) & $open(c) & in(o, c) & free(slot) -> in(o, I) & used(slot)", "take {o} from {c}"),
+    ("insert :: $at(P, r) & $at(c, r) & $open(c) & in(o, I) & used(slot) -> in(o, c) & free(slot)", "insert {o} into {c}"),
+    ("take/s :: $at(P, r) & $at(s, r) & on(o, s) & free(slot) -> in(o, I) & used(slot)", "take {o} from {s}"),
+    ("put :: $at(P, r) & $at(s, r) & in(o, I) & used(slot) -> on(o, s) & free(slot)", "put {o} on {s}"),
+    ("eat :: in(f, I) & edible(f) & used(slot) -> consumed(f) & free(slot)", "eat {f}"),
+    ("drink :: in(f, I) & drinkable(f) & used(slot) -> consumed(f) & free(slot)", "drink {f}"),    ("make/recipe/2 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & $out(meal, RECIPE) & $used(slot) & used(slot') -> in(meal, I) & free(slot') & edible(meal) & used(f) & used(f') & raw(meal)", "prepare meal"),
+    ("make/recipe/3 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & in(f'', I) & $ingredient_3(f'') & $out(meal, RECIPE) & $used(slot) & used(slot') & used(slot'') -> in(meal, I) & free(slot') & free(slot'') & edible(meal) & used(f) & used(f') & used(f'') & raw(meal)", "prepare meal"),
+    ("make/recipe/4 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & in(f'', I) & $ingredient_3(f'') & in(f''', I) & $ingredient_4(f''') & $out(meal, RECIPE) & $used(slot) & used(slot') & used(slot'') & used(slot'') -> in(meal, I) & free(slot') & free(slot'') & free(slot''') & edible(meal) & used(f) & used(f') & used(f'') & used(f''') & raw(meal)", "prepare meal"),
+    ("make/recipe/5 :: $player_in_cooking_location(P, r) & in(f, I) & $ingredient_1(f) & in(f', I) & $ingredient_2(f') & in(f'', I) & $ingredient_3(f'') & in(f''', I) & $ingredient_4(f''') & in(f'''', I) & $ingredient_5(f'''') & $out(meal, RECIPE) & $used(slot) & used(slot') & used(slot'') & used(slot''') & used(slot'''') -> in(meal, I) & free(slot') & free(slot'') & free(slot''') & free(slot'''') & edible(meal) & used(f) & used(f') & used(f'') & used(f''') & used(f'''') & raw(meal)", "prepare meal"),
+];
+
+/// TWL's derived predicates as the cooking logic defines them, replaced by their definitions
+/// (TextWorld expands them when it loads the rules).
+pub fn expand_aliases(def: &str) -> String {
+    def.replace(
+        "player_in_cooking_location(P, r)",
+        "at(P, r) & $cooking_location(r, RECIPE)",
+    )
+}
+
+/// Every rule definition this engine implements with its command template: the standard set,
+/// then the cooking games' additions.
+fn known_rules() -> Vec<(&'static str, &'static str)> {
+    let mut v: Vec<(&str, &str)> = SUPPORTED_RULES
+        .iter()
+        .map(|d| {
+            let name = d.split("::").next().unwrap_or("").trim();
+            let t = SUPPORTED_COMMANDS
+                .iter()
+                .find(|c| c.0 == name)
+                .map(|c| c.1)
+                .expect("every built-in rule has a template");
+            (*d, t)
+        })
+        .collect();
+    v.push(EXAMINE_T);
+    v.extend(COOKING_RULES);
+    v.extend(COOKING_DROP_RULES);
+    v
+}
+
+fn build_rules(defs: &[(&str, &str)]) -> Vec<Rule> {
     let mut rules: Vec<Rule> = defs
         .iter()
-        .map(|d| parse_rule(d).expect("the built-in rules parse"))
+        .map(|(d, t)| {
+            let mut r = parse_rule(&expand_aliases(d)).expect("the built-in rules parse");
+            r.template = parse_template(&r, t).expect("the built-in templates parse");
+            r
+        })
         .collect();
-    for r in rules.iter_mut() {
-        let t = SUPPORTED_COMMANDS
-            .iter()
-            .chain(std::iter::once(&("examine/t", EXAMINE_T.1)))
-            .find(|c| c.0 == r.name)
-            .map(|c| c.1)
-            .expect("every built-in rule has a template");
-        r.template = parse_template(r, t).expect("the built-in templates parse");
-    }
     for (a, b) in SUPPORTED_REVERSE {
-        let ia = rules.iter().position(|r| r.name == a).expect("known rule");
-        let ib = rules.iter().position(|r| r.name == b).expect("known rule");
-        rules[ia].reverse = Some(ib);
-        rules[ib].reverse = Some(ia);
+        let ia = rules.iter().position(|r| r.name == a);
+        let ib = rules.iter().position(|r| r.name == b);
+        if let (Some(ia), Some(ib)) = (ia, ib) {
+            rules[ia].reverse = Some(ib);
+            rules[ib].reverse = Some(ia);
+        }
     }
     rules
+}
+
+/// The standard rule set as parsed rules, with their templates and reverses.
+pub fn standard_rules() -> Vec<Rule> {
+    let known = known_rules();
+    build_rules(&known[..SUPPORTED_RULES.len() + 1])
+}
+
+/// The rules of a game's `KB.logic` (the standard set when it has none), in the engine's
+/// fixed order (the standard set's, then the cooking additions'), with templates and
+/// reverses. Every rule must be one this engine implements, word for word.
+pub fn game_rules(logic: Option<&str>) -> Result<Vec<Rule>, GameError> {
+    let Some(logic) = logic else {
+        return Ok(standard_rules());
+    };
+    check_supported(logic)?;
+    let present = rules_in_logic(logic);
+    let defs: Vec<(&str, &str)> = known_rules()
+        .into_iter()
+        .filter(|(d, _)| present.contains(&normalise(d)))
+        .collect();
+    Ok(build_rules(&defs))
 }
 
 /// Checks that every rule of a game's `KB.logic` is one this engine implements, word for word.
@@ -543,11 +738,7 @@ pub fn check_supported(logic: &str) -> Result<(), GameError> {
             rules: vec!["(KB.logic holds no `rules { ... }` block)".into()],
         });
     }
-    let supported: Vec<String> = SUPPORTED_RULES
-        .iter()
-        .chain(std::iter::once(&EXAMINE_T.0))
-        .map(|s| normalise(s))
-        .collect();
+    let supported: Vec<String> = known_rules().iter().map(|k| normalise(k.0)).collect();
     let unknown: Vec<String> = found
         .into_iter()
         .filter(|r| !supported.contains(r))

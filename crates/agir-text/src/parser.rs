@@ -71,6 +71,20 @@ pub enum Verb {
     Eat,
     /// `wait`, `z`.
     Wait,
+    /// `drink X` (cooking games).
+    Drink,
+    /// `slice X with K` (cooking games).
+    Slice,
+    /// `dice X with K` (cooking games).
+    Dice,
+    /// `chop X with K` (cooking games).
+    Chop,
+    /// `cut X`: Inform's cutting, which the cooking games answer by asking how.
+    Cut,
+    /// `cook X with H` (also `in`, `on`, `using`; cooking games).
+    Cook,
+    /// `prepare meal` (cooking games).
+    Prepare,
     /// An empty command.
     Empty,
     /// A first word that is not a verb.
@@ -211,6 +225,14 @@ impl Game {
             "insert" => Verb::Insert,
             "eat" => Verb::Eat,
             "wait" | "z" => Verb::Wait,
+            // The cooking games' verbs: TextWorld's cooking logic declares them in Inform.
+            "drink" if self.cooking => Verb::Drink,
+            "slice" if self.cooking => Verb::Slice,
+            "dice" if self.cooking => Verb::Dice,
+            "chop" if self.cooking => Verb::Chop,
+            "cut" if self.cooking => Verb::Cut,
+            "cook" if self.cooking => Verb::Cook,
+            "prepare" if self.cooking => Verb::Prepare,
             _ => Verb::Unknown,
         };
         let words = rest
@@ -239,7 +261,25 @@ impl Game {
 fn grammar(verb: Verb) -> (bool, &'static [(&'static str, Verb)]) {
     match verb {
         Verb::Take => (true, &[("from", Verb::Take), ("off", Verb::Take)]),
-        Verb::Examine | Verb::Drop | Verb::Open | Verb::Close | Verb::Eat => (true, &[]),
+        Verb::Examine
+        | Verb::Drop
+        | Verb::Open
+        | Verb::Close
+        | Verb::Eat
+        | Verb::Drink
+        | Verb::Cut => (true, &[]),
+        Verb::Slice => (false, &[("with", Verb::Slice), ("using", Verb::Slice)]),
+        Verb::Dice => (false, &[("with", Verb::Dice), ("using", Verb::Dice)]),
+        Verb::Chop => (false, &[("with", Verb::Chop), ("using", Verb::Chop)]),
+        Verb::Cook => (
+            false,
+            &[
+                ("with", Verb::Cook),
+                ("in", Verb::Cook),
+                ("on", Verb::Cook),
+                ("using", Verb::Cook),
+            ],
+        ),
         Verb::Lock => (false, &[("with", Verb::Lock)]),
         Verb::Unlock => (false, &[("with", Verb::Unlock)]),
         Verb::Put => (
@@ -359,6 +399,8 @@ fn preference(verb: Verb, second: bool) -> Prefer {
         (Verb::Drop | Verb::Eat | Verb::Put | Verb::Insert, false) => Prefer::Held,
         (Verb::Lock | Verb::Unlock, true) => Prefer::Held,
         (Verb::Take, false) => Prefer::NotHeld,
+        // "Does the player mean cooking something with something carried: very unlikely."
+        (Verb::Cook, true) => Prefer::NotHeld,
         _ => Prefer::Any,
     }
 }
@@ -380,6 +422,14 @@ pub fn resolve(
     match cmd.verb {
         Verb::Empty => return Err(ParseError::Pardon),
         Verb::Unknown => return Err(ParseError::NotAVerb),
+        // `prepare meal` is a literal grammar line: nothing else follows `prepare`.
+        Verb::Prepare => {
+            return if cmd.words.len() == 1 && cmd.words[0].text == "meal" {
+                Ok(plain(Verb::Prepare))
+            } else {
+                Err(ParseError::NotUnderstood)
+            };
+        }
         Verb::Go(_) | Verb::Look | Verb::Inventory | Verb::Wait => {
             return if cmd.words.is_empty() {
                 Ok(plain(cmd.verb))

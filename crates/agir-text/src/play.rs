@@ -18,6 +18,17 @@ use crate::policy::{self, PolicyStep, QuestTracker};
 use crate::state::{first_match, ActionInst, World, MAX_PARAMS};
 use crate::text;
 
+/// How an action's report ends, and whether Inform carried the action out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Said {
+    /// A check or before rule refused it (no action event).
+    Refused,
+    /// Done, reported as most actions are.
+    Plain,
+    /// Done, with a report that ends in one more line break (see [`Session::act`]).
+    Extra,
+}
+
 /// What one step gave.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Outcome {
@@ -385,7 +396,7 @@ impl Session {
         let n = out.len();
         for i in 0..n {
             let h = out[i];
-            match self.game.ty(h) {
+            match self.game.ty(h).kind() {
                 Ty::S => {
                     for f in self.world.with_pred(Pred::On) {
                         if f.arg(1) == h {
@@ -569,8 +580,9 @@ impl Session {
             logic_action: None,
         };
         if self.won || self.lost {
+            // Inform asks its final question again (recorded after a lost game).
             out.feedback = format!(
-                "Please give one of the answers above.\n\n\n{}",
+                "Please give one of the answers above.\n\n{}",
                 text::END_QUESTION
             );
             return out;
@@ -591,7 +603,13 @@ impl Session {
         self.before_turn = Some(self.snapshot(slot));
         self.no_undo = None;
         self.turns += 1;
-        let (report, action, custom) = self.act(&r);
+        let (report, action, said) = self.act(&r);
+        let custom = said == Said::Extra;
+        if action.is_none() && said != Said::Refused {
+            // Inform acted and printed its event, which TextWorld matched to no logic action:
+            // its last action is then none.
+            self.last_action = None;
+        }
         let mut feedback = match &r.inferred {
             Some(what) => format!("({what})\n{report}"),
             None => report,
@@ -659,7 +677,9 @@ impl Session {
             out.lost = true;
             out.done = true;
             out.intermediate_reward = -1;
-            feedback.push_str("\n\n\n");
+            // The reports that end with one more line break keep it before the obituary too
+            // (recorded after cooking an ingredient the wrong way).
+            feedback.push_str(if custom { "\n\n\n\n" } else { "\n\n\n" });
             text::lost_text(self.score, self.game.max_score(), self.turns, &mut feedback);
         }
         // TextWorld's clean feedback is stripped: a description that ends in blank lines (a
@@ -689,9 +709,10 @@ impl Session {
     }
 
     /// The Inform side of an action: its report and the logic action it fires, if it succeeds;
-    /// `custom` marks the reports of Inform's removing action (TextWorld reads every `take` as
-    /// "removing it from"), which end with one more line break.
-    fn act(&self, r: &Resolved) -> (String, Option<ActionInst>, bool) {
+    /// `custom` marks the reports that end with one more line break: Inform's removing action
+    /// (TextWorld reads every `take` as "removing it from") and the cooking games' cutting,
+    /// cooking and preparing, which print from their carry-out rules.
+    fn act(&self, r: &Resolved) -> (String, Option<ActionInst>, Said) {
         let g = &*self.game;
         let w = &self.world;
         let room = self.room();
@@ -699,7 +720,7 @@ impl Session {
         let ids = &g.ids;
         let carried = |e: EntityId| w.holds(Pred::In, e, inv);
         let name = |e: EntityId| g.name(e).to_string();
-        let fail = |s: String| (s, None, false);
+        let fail = |s: String| (s, None, Said::Refused);
         match r.verb {
             Verb::Go(d) => {
                 let p = [Pred::NorthOf, Pred::SouthOf, Pred::EastOf, Pred::WestOf][d.index()];
@@ -720,7 +741,7 @@ impl Session {
                         // A room description that ends with the room's own text (not with
                         // the things on the floor) ends with one more line break before a
                         // score notice, as the report of `take X from Y` does.
-                        (s, Some(a), !floor)
+                        (s, Some(a), if floor { Said::Plain } else { Said::Extra })
                     }
                     None => {
                         let door = w
@@ -738,12 +759,12 @@ impl Session {
             Verb::Look => {
                 let mut s = String::new();
                 text::room_description(g, w, room, &mut s);
-                (s, self.bind(ids.look, &[("r", room)]), false)
+                (s, self.bind(ids.look, &[("r", room)]), Said::Plain)
             }
             Verb::Inventory => {
                 let mut s = String::new();
                 text::inventory(g, w, &mut s);
-                (s, self.bind(ids.inventory, &[("r", room)]), false)
+                (s, self.bind(ids.inventory, &[("r", room)]), Said::Plain)
             }
             Verb::Wait => fail("Time passes.".into()),
             Verb::Examine => {
@@ -753,7 +774,14 @@ impl Session {
                 let x = r.noun.unwrap_or(NONE);
                 let mut s = String::new();
                 text::examine(g, w, x, &mut s);
-                let a = if g.ty(x) == Ty::D {
+                // TextWorld detects the action from Inform's event text, which names the thing
+                // as examining does: a food named with its state (`examining the raw
+                // potato`) matches no action.
+                let mut state = String::new();
+                text::food_state(g, w, x, &mut state);
+                let a = if !state.is_empty() {
+                    None
+                } else if g.ty(x) == Ty::D {
                     self.bind(ids.examine_d, &[("r", room), ("d", x)])
                 } else {
                     self.bind(ids.examine_c, &[("o", x)])
@@ -761,7 +789,7 @@ impl Session {
                         .or_else(|| self.bind(ids.examine_t, &[("t", x)]))
                         .or_else(|| self.bind(ids.examine_i, &[("o", x)]))
                 };
-                (s, a, false)
+                (s, a, Said::Plain)
             }
             Verb::Take => {
                 let x = r.noun.unwrap_or(NONE);
@@ -773,21 +801,32 @@ impl Session {
                         return fail("That's fixed in place.".into());
                     }
                 }
+                // tw-cooking's `--drop`: the player's carrying capacity is the number of slots.
+                if g.slots_count > 0
+                    && !carried(x)
+                    && w.with_pred(Pred::In)
+                        .iter()
+                        .filter(|f| f.arg(1) == inv)
+                        .count()
+                        >= g.slots_count
+                {
+                    return fail("You're carrying too many things already.".into());
+                }
                 match w.location(x) {
                     Some((Pred::At, _)) => (
                         format!("You pick up the {} from the ground.", name(x)),
                         self.bind(ids.take, &[("o", x), ("r", room)]),
-                        true,
+                        Said::Extra,
                     ),
                     Some((Pred::In, c)) if c != inv => (
                         format!("You take the {} from the {}.", name(x), name(c)),
                         self.bind(ids.take_c, &[("o", x), ("c", c)]),
-                        true,
+                        Said::Extra,
                     ),
                     Some((Pred::On, s)) => (
                         format!("You take the {} from the {}.", name(x), name(s)),
                         self.bind(ids.take_s, &[("o", x), ("s", s)]),
-                        true,
+                        Said::Extra,
                     ),
                     _ => fail("You already have that.".into()),
                 }
@@ -798,7 +837,7 @@ impl Session {
                     return (
                         format!("You drop the {} on the ground.", name(x)),
                         self.bind(ids.drop, &[("o", x), ("r", room)]),
-                        false,
+                        Said::Plain,
                     );
                 }
                 match w.location(x) {
@@ -809,7 +848,7 @@ impl Session {
             }
             Verb::Open => {
                 let x = r.noun.unwrap_or(NONE);
-                let ty = g.ty(x);
+                let ty = g.ty(x).kind();
                 if ty != Ty::C && ty != Ty::D {
                     return fail("It isn't something you can open.".into());
                 }
@@ -842,15 +881,15 @@ impl Session {
                     w.contents(Pred::In, x, &mut things);
                     if !things.is_empty() {
                         s.push_str(", revealing ");
-                        text::list(g, &things, &mut s);
+                        text::list(g, w, &things, &mut s);
                     }
                 }
                 s.push('.');
-                (s, a, false)
+                (s, a, Said::Plain)
             }
             Verb::Close => {
                 let x = r.noun.unwrap_or(NONE);
-                let ty = g.ty(x);
+                let ty = g.ty(x).kind();
                 if ty != Ty::C && ty != Ty::D {
                     return fail("It isn't something you can close.".into());
                 }
@@ -862,7 +901,7 @@ impl Session {
                 } else {
                     self.bind(ids.close_d, &[("d", x), ("r", room)])
                 };
-                (format!("You close {}.", g.the(x)), a, false)
+                (format!("You close {}.", g.the(x)), a, Said::Plain)
             }
             Verb::Lock | Verb::Unlock => {
                 let lock = r.verb == Verb::Lock;
@@ -871,7 +910,7 @@ impl Session {
                 if let Some(m) = implicit_take(g, w, k) {
                     return fail(m);
                 }
-                let ty = g.ty(x);
+                let ty = g.ty(x).kind();
                 if ty != Ty::C && ty != Ty::D {
                     return fail(format!(
                         "That doesn't seem to be something you can {}.",
@@ -903,7 +942,7 @@ impl Session {
                 (
                     format!("You {} {}.", if lock { "lock" } else { "unlock" }, g.the(x)),
                     a,
-                    false,
+                    Said::Plain,
                 )
             }
             Verb::Put | Verb::Insert => {
@@ -921,7 +960,7 @@ impl Session {
                     });
                 }
                 if put {
-                    if g.ty(y) != Ty::S {
+                    if g.ty(y).kind() != Ty::S {
                         return fail(format!(
                             "Putting things on {} would achieve nothing.",
                             g.the(y)
@@ -930,10 +969,10 @@ impl Session {
                     (
                         format!("You put the {} on the {}.", name(x), name(y)),
                         self.bind(ids.put, &[("o", x), ("s", y), ("r", room)]),
-                        false,
+                        Said::Plain,
                     )
                 } else {
-                    if g.ty(y) != Ty::C {
+                    if g.ty(y).kind() != Ty::C {
                         return fail("That can't contain things.".into());
                     }
                     if !w.holds(Pred::Open, y, NONE) {
@@ -942,13 +981,19 @@ impl Session {
                     (
                         format!("You put the {} into the {}.", name(x), name(y)),
                         self.bind(ids.insert, &[("o", x), ("c", y), ("r", room)]),
-                        false,
+                        Said::Plain,
                     )
                 }
             }
             Verb::Eat => {
                 let x = r.noun.unwrap_or(NONE);
-                if g.ty(x) != Ty::F {
+                let food = g.ty(x).kind() == Ty::F;
+                let has = |p: Pred| w.holds(p, x, NONE);
+                // The cooking games' "check eating inedible food" rule comes first.
+                if food && has(Pred::Inedible) && has(Pred::NeedsCooking) {
+                    return fail(format!("You should cook {} first.", g.the(x)));
+                }
+                if !food || has(Pred::Inedible) {
                     return fail("That's plainly inedible.".into());
                 }
                 if !carried(x) {
@@ -957,11 +1002,149 @@ impl Session {
                 (
                     format!("You eat the {}. Not bad.", name(x)),
                     self.bind(ids.eat, &[("f", x)]),
-                    false,
+                    Said::Plain,
                 )
             }
+            Verb::Drink => {
+                let x = r.noun.unwrap_or(NONE);
+                if let Some(m) = implicit_take(g, w, x) {
+                    return fail(m);
+                }
+                if !w.holds(Pred::Drinkable, x, NONE) {
+                    return fail(format!("You cannot drink {}.", g.the(x)));
+                }
+                (
+                    format!("You drink {}. Not bad.", g.the(x)),
+                    self.bind(ids.drink, &[("f", x)]),
+                    Said::Plain,
+                )
+            }
+            Verb::Cut => fail(format!(
+                "You need to specify how you want to cut {}. Either slice, dice, or chop it.",
+                g.the(r.noun.unwrap_or(NONE))
+            )),
+            Verb::Slice | Verb::Dice | Verb::Chop => self.cut(r),
+            Verb::Cook => self.cook(r),
+            Verb::Prepare => self.prepare(),
             Verb::Empty | Verb::Unknown => fail(String::new()),
         }
+    }
+
+    /// `slice`/`dice`/`chop X with K`: the cooking games' "before a cutting activity" rules
+    /// (in their order), then Inform's carrying requirements for both nouns, then the cut.
+    fn cut(&self, r: &Resolved) -> (String, Option<ActionInst>, Said) {
+        let g = &*self.game;
+        let w = &self.world;
+        let fail = |s: String| (s, None, Said::Refused);
+        let (x, k) = (r.noun.unwrap_or(NONE), r.second.unwrap_or(NONE));
+        let (i, verb) = match r.verb {
+            Verb::Slice => (0, "slice"),
+            Verb::Dice => (1, "dice"),
+            _ => (2, "chop"),
+        };
+        if g.ty(x).kind() != Ty::F {
+            return fail("Can only cut cuttable food.".into());
+        }
+        if let Some(c) = text::cutting_of(w, x) {
+            return fail(format!("{} is already {c}.", g.cap_the(x)));
+        }
+        if !w.holds(Pred::Sharp, k, NONE) {
+            return fail("Cutting something requires a knife.".into());
+        }
+        for e in [x, k] {
+            if let Some(m) = implicit_take(g, w, e) {
+                return fail(m);
+            }
+        }
+        (
+            format!("You {verb} the {}.", g.name(x)),
+            self.bind(g.ids.cut[i], &[("f", x), ("o", k)]),
+            Said::Extra,
+        )
+    }
+
+    /// `cook X with H`: Inform's carrying requirement for the food, the checks (only food,
+    /// only on a source of heat), then cooking: a cooked food burns; otherwise the heat says
+    /// how (stove: fried, oven: roasted, toaster: grilled).
+    fn cook(&self, r: &Resolved) -> (String, Option<ActionInst>, Said) {
+        let g = &*self.game;
+        let w = &self.world;
+        let fail = |s: String| (s, None, Said::Refused);
+        let (x, h) = (r.noun.unwrap_or(NONE), r.second.unwrap_or(NONE));
+        if let Some(m) = implicit_take(g, w, x) {
+            return fail(m);
+        }
+        if g.ty(x).kind() != Ty::F {
+            return fail("Can only cook food.".into());
+        }
+        let (heat, role, done) = match g.ty(h) {
+            Ty::Oven => (0, "oven", "roasted"),
+            Ty::Toaster => (1, "toaster", "grilled"),
+            Ty::Stove => (2, "stove", "fried"),
+            _ => return fail("Cooking requires a source of heat.".into()),
+        };
+        let roles = [("f", x), (role, h), ("r", self.room())];
+        let rules = &g.ids.cook[heat];
+        // Inform keeps a burned food cooked (the logic's burning rule takes `cooked` away).
+        if w.holds(Pred::Cooked, x, NONE) || w.holds(Pred::Burned, x, NONE) {
+            return (
+                format!("You burned the {}!", g.name(x)),
+                self.bind(rules[0], &roles),
+                Said::Extra,
+            );
+        }
+        let a = self
+            .bind(rules[1], &roles)
+            .or_else(|| self.bind(rules[2], &roles));
+        (format!("You {done} the {}.", g.name(x)), a, Said::Extra)
+    }
+
+    /// `prepare meal`: the recipe's "before preparing meal" rule (the cooking location, then
+    /// each ingredient in the recipe's order: carried, cooked and cut as it says), then the
+    /// meal. TextWorld detects the `make/recipe/N` instance with the most preconditions.
+    fn prepare(&self) -> (String, Option<ActionInst>, Said) {
+        let g = &*self.game;
+        let w = &self.world;
+        let fail = |s: String| (s, None, Said::Refused);
+        let Some(recipe) = (0..g.entities.len() as EntityId).find(|&e| g.ty(e) == Ty::Recipe)
+        else {
+            return fail("You still miss something.".into());
+        };
+        let place = w
+            .with_pred(Pred::CookingLocation)
+            .iter()
+            .find(|f| f.arg(1) == recipe)
+            .map(|f| f.arg(0));
+        if let Some(place) = place {
+            if place != self.room() {
+                let mut title = String::new();
+                text::room_title(g.name(place), &mut title);
+                return fail(format!("Can only prepare meal in the {title}."));
+            }
+        }
+        let inv = g.inventory_entity();
+        for f in w.with_pred(Pred::In) {
+            let (ingredient, r) = (f.arg(0), f.arg(1));
+            if r != recipe || g.ty(ingredient) != Ty::Ingredient {
+                continue;
+            }
+            let base = w
+                .with_pred(Pred::Base)
+                .iter()
+                .find(|b| b.arg(1) == ingredient)
+                .map(|b| b.arg(0));
+            let Some(food) = base.filter(|&b| w.holds(Pred::In, b, inv)) else {
+                return fail("You still miss something.".into());
+            };
+            if text::cooking_of(w, food) != text::cooking_of(w, ingredient) {
+                return fail("Something still needs to be cooked.".into());
+            }
+            if text::cutting_of(w, food) != text::cutting_of(w, ingredient) {
+                return fail("Something still needs to be cut.".into());
+            }
+        }
+        let a = g.ids.make.iter().rev().find_map(|&m| self.bind(m, &[]));
+        ("Adding the meal to your inventory.".into(), a, Said::Extra)
     }
 }
 

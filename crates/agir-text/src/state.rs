@@ -4,7 +4,7 @@
 use crate::logic::{Atom, EntityId, Fact, Pred, Rule, Ty, NONE};
 
 /// Most placeholders a rule may have (`lock/d` has 6).
-pub const MAX_PARAMS: usize = 8;
+pub const MAX_PARAMS: usize = 16;
 
 /// A grounded rule instance: the rule's index in its game and one entity per placeholder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -108,6 +108,11 @@ impl World {
         }
         for a in &rule.post {
             let f = ground(a, args);
+            // A placeholder only postconditions name is bound by nothing (tw-cooking's
+            // `--drop` logic frees a slot named only there in `make/recipe/4`): it adds no fact.
+            if (0..a.pred.arity()).any(|k| f.arg(k) == NONE) {
+                continue;
+            }
             if let Err(i) = self.facts.binary_search(&f) {
                 self.facts.insert(i, f);
                 // A fact the rule takes and gives back (`examine/I`) moves nothing.

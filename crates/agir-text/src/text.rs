@@ -43,6 +43,8 @@ pub enum Node {
     Text(String),
     /// `[a list of things in/on X]`.
     List(Pred, EntityId),
+    /// `[noun]`: the thing the text describes, named as while examining it.
+    Noun(EntityId),
     /// `[if C]...[else if C]...[otherwise]...[end if]`.
     If(Vec<(Cond, Vec<Node>)>, Vec<Node>),
 }
@@ -195,6 +197,8 @@ pub fn parse_text(
                 None => o.body,
             };
             push(&mut stack, &mut top, Node::If(o.branches, otherwise));
+        } else if tag == "noun" {
+            push(&mut stack, &mut top, Node::Noun(this));
         } else if let Some(x) = tag.strip_prefix("a list of things in ") {
             let e = id_of(x.trim_start_matches("the ")).ok_or_else(|| bad(tag))?;
             push(&mut stack, &mut top, Node::List(Pred::In, e));
@@ -233,7 +237,11 @@ pub fn render(nodes: &[Node], game: &Game, world: &World, out: &mut String) {
             Node::List(p, e) => {
                 let mut things = Vec::new();
                 world.contents(*p, *e, &mut things);
-                list(game, &things, out);
+                list(game, world, &things, out);
+            }
+            Node::Noun(e) => {
+                food_state(game, world, *e, out);
+                out.push_str(game.name(*e));
             }
             Node::If(branches, otherwise) => match branches.iter().find(|(c, _)| eval(c, world)) {
                 Some((_, body)) => render(body, game, world, out),
@@ -243,16 +251,67 @@ pub fn render(nodes: &[Node], game: &Game, world: &World, out: &mut String) {
     }
 }
 
-/// `a X`, `a X and a Y`, `a X, a Y and a Z` (Inform's list writer, no serial comma).
-pub fn list(game: &Game, things: &[EntityId], out: &mut String) {
+/// `a X`, `a X and a Y`, `a X, a Y and a Z` (Inform's list writer, no serial comma), foods
+/// named with their state (see [`food_state`]).
+pub fn list(game: &Game, world: &World, things: &[EntityId], out: &mut String) {
     for (i, &e) in things.iter().enumerate() {
         if i > 0 {
             out.push_str(if i + 1 == things.len() { " and " } else { ", " });
         }
         out.push_str(game.indefinite(e));
         out.push(' ');
+        food_state(game, world, e, out);
         out.push_str(game.name(e));
     }
+}
+
+/// The words the cooking games' Inform prints before a food's name while looking, examining,
+/// listing contents or taking inventory: how it was cut (`sliced `), then `raw ` when it
+/// needs cooking, else `burned `, else how it was cooked (`fried `). Nothing for other things
+/// and for uncut, uncooked food (the article stays the name's own: `a raw red potato`).
+pub fn food_state(game: &Game, world: &World, e: EntityId, out: &mut String) {
+    if game.ty(e).kind() != Ty::F {
+        return;
+    }
+    let has = |p: Pred| world.holds(p, e, crate::logic::NONE);
+    if let Some(c) = cutting_of(world, e) {
+        out.push_str(c);
+        out.push(' ');
+    }
+    if has(Pred::NeedsCooking) {
+        out.push_str("raw ");
+    } else if has(Pred::Burned) {
+        out.push_str("burned ");
+    } else if let Some(c) = cooking_of(world, e) {
+        out.push_str(c);
+        out.push(' ');
+    }
+}
+
+/// Inform's `type of cooking` of a food or an ingredient other than `raw` (its default):
+/// `grilled`, `roasted` or `fried`, from the facts.
+pub fn cooking_of(world: &World, e: EntityId) -> Option<&'static str> {
+    [
+        (Pred::Grilled, "grilled"),
+        (Pred::Roasted, "roasted"),
+        (Pred::Fried, "fried"),
+    ]
+    .into_iter()
+    .find(|(p, _)| world.holds(*p, e, crate::logic::NONE))
+    .map(|(_, w)| w)
+}
+
+/// Inform's `type of cutting` other than `uncut` (its default): `sliced`, `diced` or
+/// `chopped`, from the facts.
+pub fn cutting_of(world: &World, e: EntityId) -> Option<&'static str> {
+    [
+        (Pred::Sliced, "sliced"),
+        (Pred::Diced, "diced"),
+        (Pred::Chopped, "chopped"),
+    ]
+    .into_iter()
+    .find(|(p, _)| world.holds(*p, e, crate::logic::NONE))
+    .map(|(_, w)| w)
 }
 
 /// Drops the spaces Inform does not print at the start of a line.
@@ -275,9 +334,8 @@ pub fn drop_line_leading_spaces(s: &mut String) {
 /// `-= Room Name =-\n{desc}` plus the things on the floor: what `look` prints. Returns whether
 /// things on the floor were listed (the text then ends with them).
 pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut String) -> bool {
-    out.push_str("-= ");
-    title_case(game.name(room), out);
-    out.push_str(" =-\n");
+    room_title(game.name(room), out);
+    out.push('\n');
     let mut body = String::new();
     if let Some(d) = game.desc(room) {
         render(d, game, world, &mut body);
@@ -289,10 +347,17 @@ pub fn room_description(game: &Game, world: &World, room: EntityId, out: &mut St
     things.retain(|&e| game.ty(e).is_portable());
     if !things.is_empty() {
         out.push_str("\n\nThere is ");
-        list(game, &things, out);
+        list(game, world, &things, out);
         out.push_str(" on the floor.");
     }
     !things.is_empty()
+}
+
+/// A room's printed name as TextWorld declares it: `-= Kitchen =-`.
+pub fn room_title(name: &str, out: &mut String) {
+    out.push_str("-= ");
+    title_case(name, out);
+    out.push_str(" =-");
 }
 
 fn title_case(s: &str, out: &mut String) {
@@ -315,7 +380,7 @@ pub fn inventory(game: &Game, world: &World, out: &mut String) {
         out.push_str("You are carrying nothing.");
     } else {
         out.push_str("You are carrying: ");
-        list(game, &things, out);
+        list(game, world, &things, out);
         out.push('.');
     }
 }
@@ -323,20 +388,23 @@ pub fn inventory(game: &Game, world: &World, out: &mut String) {
 /// What `examine X` prints: the desc, then what an open container or a supporter holds.
 pub fn examine(game: &Game, world: &World, e: EntityId, out: &mut String) {
     let start = out.len();
-    match game.desc(e) {
-        Some(d) => {
-            let mut body = String::new();
-            render(d, game, world, &mut body);
-            drop_line_leading_spaces(&mut body);
-            out.push_str(body.trim());
-        }
-        None => {
-            out.push_str("You see nothing special about the ");
-            out.push_str(game.name(e));
-            out.push('.');
-        }
+    let mut body = String::new();
+    if let Some(d) = game.desc(e) {
+        // TextWorld writes a thing's description with `[line break]`s, after which Inform
+        // keeps the spaces (a room's description keeps its literal line breaks, after which
+        // it drops them).
+        render(d, game, world, &mut body);
     }
-    let ty = game.ty(e);
+    if body.trim().is_empty() {
+        // Inform's "examine undescribed things" rule: no description, or an empty one.
+        out.push_str("You see nothing special about the ");
+        food_state(game, world, e, out);
+        out.push_str(game.name(e));
+        out.push('.');
+    } else {
+        out.push_str(body.trim());
+    }
+    let ty = game.ty(e).kind();
     let holds = match ty {
         Ty::C if world.holds(Pred::Open, e, crate::logic::NONE) => Some((Pred::In, "In")),
         Ty::S => Some((Pred::On, "On")),
@@ -353,7 +421,7 @@ pub fn examine(game: &Game, world: &World, e: EntityId, out: &mut String) {
             out.push_str(" the ");
             out.push_str(game.name(e));
             out.push_str(if things.len() == 1 { " is " } else { " are " });
-            list(game, &things, out);
+            list(game, world, &things, out);
             out.push('.');
         }
     }

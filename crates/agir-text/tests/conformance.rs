@@ -113,3 +113,39 @@ fn wider_games_replay_with_equal_logic() {
         }
     }
 }
+
+/// The cooking games (`conformance/textworld-cooking/`, tw-cooking with their commands in
+/// CONFORMANCE.md): the recipe read from the cookbook, cutting with the knife, cooking on the
+/// stove and in the oven, burning, preparing and eating the meal, and losing by eating an
+/// ingredient. Every logic field of every step is equal.
+#[test]
+fn cooking_games_replay_with_equal_logic() {
+    use agir_text::conformance::load;
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance/textworld-cooking");
+    let games = agir_text::conformance::games_in(&dir).unwrap();
+    assert!(games.len() >= 3, "{} games", games.len());
+    let mut failed = Vec::new();
+    for g in &games {
+        let case = load(g).unwrap_or_else(|e| panic!("{e}"));
+        let r = replay(&case);
+        println!(
+            "{}: {} steps, {} probes, {} logic, {} text",
+            case.name,
+            r.steps,
+            r.probes,
+            r.logic_count(),
+            r.text_count()
+        );
+        for (f, d) in r.logic.iter().chain(r.text.iter()) {
+            println!("  {f}: {}", d.count);
+            for e in d.examples.iter().take(3) {
+                println!("    {}: expected {} got {}", e.at, e.expected, e.got);
+            }
+        }
+        if !r.passed() {
+            failed.push(case.name.clone());
+        }
+    }
+    assert!(failed.is_empty(), "logic differences in {failed:?}");
+}
