@@ -13,8 +13,7 @@ fn cfg(world_size: usize, nb_objects: usize, quest_length: usize, seed: u64) -> 
         nb_objects,
         quest_length,
         seed,
-        one_object_quest: false,
-        doors: false,
+        ..GenerateConfig::default()
     }
 }
 
@@ -28,7 +27,11 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
     let (json, game) = generate_game(c).unwrap_or_else(|e| panic!("{c:?}: {e}"));
     let game = Arc::new(game);
     let walk = game.walkthrough().to_vec();
-    assert_eq!(walk.len(), c.quest_length, "{c:?}: walkthrough {walk:?}");
+    assert_eq!(
+        walk.len(),
+        c.quest_length * c.parallel_quests,
+        "{c:?}: walkthrough {walk:?}"
+    );
     let mut play = Session::new(game.clone());
     play.reset();
     // The tracked winning policy has the walkthrough's commands (TextWorld's dependency tree
@@ -58,7 +61,8 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
     }
     assert!(play.won());
     assert_eq!(play.score(), game.max_score());
-    assert_eq!(game.max_score(), 1);
+    assert_eq!(game.max_score(), c.parallel_quests as i64);
+    assert_eq!(game.quests().len(), c.parallel_quests);
     // Names unique, and no two names share a word.
     let names: Vec<String> = game
         .entities()
@@ -131,7 +135,16 @@ fn check_game(c: &GenerateConfig) -> Arc<Game> {
     assert_eq!(seen.len(), rooms.len(), "{c:?}: rooms not connected");
     // The quest's objective and metadata.
     assert!(game.objective().contains("TextWorld"));
-    assert_eq!(v["quests"][0]["commands"], v["metadata"]["walkthrough"]);
+    let quest_commands: Vec<serde_json::Value> = v["quests"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|q| q["commands"].as_array().unwrap().clone())
+        .collect();
+    assert_eq!(
+        serde_json::Value::Array(quest_commands),
+        v["metadata"]["walkthrough"]
+    );
     if c.one_object_quest {
         assert!(
             !walk.iter().any(|c| is_two_object(c)),
@@ -387,4 +400,94 @@ fn largest_world() {
             });
         }
     }
+}
+
+/// `parallel_quests`: several quests, each of `quest_length` commands with its own point,
+/// completed one after another along the walkthrough (none undoes another's win), the game
+/// won at the last command only.
+#[test]
+fn parallel_quests_each_take_their_length_and_a_point() {
+    for seed in 0..6 {
+        let c = GenerateConfig {
+            parallel_quests: 2,
+            ..cfg(4, 10, 3, seed)
+        };
+        let game = check_game(&c);
+        let mut play = Session::new(game.clone());
+        play.reset();
+        for (i, cmd) in game.walkthrough().iter().enumerate() {
+            let out = play.step(cmd);
+            // The first quest's point comes at its last command, if not earlier.
+            if i + 1 == c.quest_length {
+                assert!(
+                    play.score() >= 1,
+                    "{c:?}: score {} after quest 1",
+                    out.score
+                );
+            }
+        }
+        let start = Session::new(game.clone());
+        for q in game.quests() {
+            assert!(q.completable && !q.win.is_empty() && q.actions.len() == 3);
+            assert!(!q.win.iter().all(|f| start.world().has(*f)));
+        }
+        // The same configuration gives the same game, the default one a single quest.
+        assert_eq!(
+            generate(&c).unwrap().to_json_string(),
+            generate(&c).unwrap().to_json_string()
+        );
+    }
+}
+
+/// `quest_breadth`: the quest's commands are branches on disjoint things (moves aside), so
+/// that the quest is not one chain; its win condition needs every command.
+#[test]
+fn a_broad_quest_has_branches_on_disjoint_things() {
+    let mut checked = 0;
+    for seed in 0..8 {
+        let c = GenerateConfig {
+            quest_breadth: 2,
+            ..cfg(3, 10, 4, seed)
+        };
+        let game = check_game(&c);
+        let q = &game.quests()[0];
+        let things = |acts: &[agir_text::ActionInst]| -> HashSet<u8> {
+            acts.iter()
+                .flat_map(|a| {
+                    let n = game.rules()[a.rule as usize].params.len();
+                    a.args[..n].to_vec()
+                })
+                .filter(|&e| !matches!(game.ty(e), Ty::P | Ty::I | Ty::R))
+                .collect()
+        };
+        let (a, b) = q.actions.split_at(2);
+        let (ta, tb) = (things(a), things(b));
+        assert!(ta.is_disjoint(&tb), "{c:?}: {ta:?} and {tb:?} share things");
+        checked += 1;
+    }
+    assert_eq!(checked, 8);
+}
+
+#[test]
+fn bad_parallel_quests_and_breadth_are_refused_with_the_bounds() {
+    let e = generate(&GenerateConfig {
+        parallel_quests: 0,
+        ..cfg(3, 7, 4, 0)
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("parallel_quests 0") && e.contains("1 to 8"),
+        "{e}"
+    );
+    let e = generate(&GenerateConfig {
+        quest_breadth: 5,
+        ..cfg(3, 7, 4, 0)
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("quest_breadth 5") && e.contains("1 <= quest_breadth <= quest_length"),
+        "{e}"
+    );
 }

@@ -1,7 +1,11 @@
 //! The winning policy against TextWorld's own: `conformance/textworld/policy-walks.jsonl.gz`
 //! holds, for the shipped games, recorded games of other shapes (`conformance/textworld-wide/`),
 //! tw-make's challenge games (`conformance/textworld-policy/`: tw-simple, tw-treasure_hunter,
-//! tw-coin_collector up to 100 rooms) and games of agir-text's generator, TextWorld 1.7.0's `policy_commands` at the start and
+//! tw-coin_collector up to 100 rooms), the walkthroughs of the cooking games
+//! (`conformance/textworld-cooking/`: random walks there would diverge, as the oracle plays the
+//! logic alone and Inform refuses some admissible commands such as an early `prepare meal`)
+//! and games of agir-text's generator (parallel quests and broad quests included), TextWorld
+//! 1.7.0's `policy_commands` at the start and
 //! after every action of random walks and of the walkthrough (written by
 //! `scripts/textworld_policy_oracle.py`, TextWorld's `GameProgression` alone). The session
 //! plays the same commands and must give the same policy, in the same order, at every step.
@@ -17,18 +21,25 @@ use agir_text::{Game, Session};
 const WALKS: &[u8] = include_bytes!("../conformance/textworld/policy-walks.jsonl.gz");
 
 /// The game a walk names: a shipped one (`g1`), a recorded one of `textworld-wide/`
-/// (`par-1`), or a generated one (`gen-W-N-L-SEED[-doors]`).
+/// (`par-1`), of `textworld-policy/` or `textworld-cooking/`, or a generated one (`gen-W-N-L-SEED[-doors][-pQUESTS][-bBREADTH]`).
 fn game(name: &str) -> Game {
     if let Some(cfg) = name.strip_prefix("gen-") {
         let parts: Vec<&str> = cfg.split('-').collect();
         let num = |i: usize| parts[i].parse::<usize>().unwrap();
+        let flag = |p: &str| {
+            parts[4..]
+                .iter()
+                .find_map(|x| x.strip_prefix(p)?.parse().ok())
+        };
         let cfg = GenerateConfig {
             world_size: num(0),
             nb_objects: num(1),
             quest_length: num(2),
             seed: num(3) as u64,
             one_object_quest: false,
-            doors: parts.get(4) == Some(&"doors"),
+            doors: parts[4..].contains(&"doors"),
+            parallel_quests: flag("p").unwrap_or(1),
+            quest_breadth: flag("b").unwrap_or(1),
         };
         return generate_game(&cfg).unwrap().1;
     }
@@ -36,7 +47,7 @@ fn game(name: &str) -> Game {
         return Game::from_json_str(json).unwrap();
     }
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance");
-    let path = ["textworld-wide", "textworld-policy"]
+    let path = ["textworld-wide", "textworld-policy", "textworld-cooking"]
         .iter()
         .map(|d| dir.join(d).join(format!("{name}.game.json")))
         .find(|p| p.exists())

@@ -80,6 +80,9 @@ use world::{Holder, Layout, Lock};
 /// The longest quest the generator searches for.
 pub const MAX_QUEST_LENGTH: usize = 20;
 
+/// The most quests a game may have.
+pub const MAX_PARALLEL_QUESTS: usize = 8;
+
 /// States the shortest-plan check may visit before it gives up on a walk.
 const BFS_CAP: usize = 200_000;
 /// Worlds tried per game, and walks per world.
@@ -107,6 +110,17 @@ pub struct GenerateConfig {
     /// among `nb_objects`; the doors themselves come on top of `nb_objects`. Off by default,
     /// like the games g1-g3, which have none.
     pub doors: bool,
+    /// Number of quests (`--nb-parallel-quests`), at least 1: each its own walk of
+    /// `quest_length` commands and its own win condition and point, drawn one after another
+    /// so that a later quest never undoes an earlier one's win; the game is won when all are
+    /// completed, in any order.
+    pub parallel_quests: usize,
+    /// How many independent branches a quest has (`--quest-breadth`), 1 (a chain) to
+    /// `quest_length`: the quest's `quest_length` commands are split into this many walks on
+    /// disjoint sets of things (moves shared), whose ends the quest's win condition joins, so
+    /// the branches can be done in any order or interleaved. (tw-make's branches meet in one
+    /// final action; here they meet only in the win condition.)
+    pub quest_breadth: usize,
 }
 
 impl Default for GenerateConfig {
@@ -119,6 +133,8 @@ impl Default for GenerateConfig {
             seed: 0,
             one_object_quest: false,
             doors: false,
+            parallel_quests: 1,
+            quest_breadth: 1,
         }
     }
 }
@@ -157,6 +173,22 @@ pub enum GenerateError {
         asked: usize,
         /// The most.
         max: usize,
+    },
+    /// `parallel_quests` is 0 or more than the most.
+    #[error("parallel_quests {asked}: a game has 1 to {max} quests")]
+    BadParallelQuests {
+        /// Asked for.
+        asked: usize,
+        /// The most.
+        max: usize,
+    },
+    /// `quest_breadth` is 0 or more than the quest's commands.
+    #[error("quest_breadth {asked}: a quest of {quest_length} commands has 1 to {quest_length} branches (give 1 <= quest_breadth <= quest_length)")]
+    BadBreadth {
+        /// Asked for.
+        asked: usize,
+        /// The quest's length.
+        quest_length: usize,
     },
     /// No quest of the length was found in any of the worlds tried.
     #[error("no quest of exactly {quest_length} actions whose walkthrough cannot be shortened was found in {worlds} worlds of {world_size} rooms and {nb_objects} objects{}: {why} (try a shorter quest, more rooms or objects, or another seed)", if *one_object { " (one-object quests only)" } else { "" })]
@@ -490,16 +522,45 @@ fn successors(game: &Game, w: &World, out: &mut Vec<(ActionInst, World)>, one_ob
     }
 }
 
-/// A random walk of `len` actions that never revisits a state.
+/// What a walk may not do: remove a fact of `protect` (an earlier quest's or branch's win),
+/// or use a thing of `avoid` (things an earlier branch of the same quest used).
+#[derive(Default)]
+struct Bounds {
+    protect: Vec<Fact>,
+    avoid: Vec<EntityId>,
+}
+
+impl Bounds {
+    fn allows(&self, game: &Game, a: &ActionInst, next: &World) -> bool {
+        let r = &game.rules()[a.rule as usize];
+        self.protect.iter().all(|f| next.has(*f))
+            && (0..r.params.len()).all(|i| !self.avoid.contains(&a.args[i]))
+    }
+}
+
+/// The things an action uses (not the player, the inventory or rooms).
+fn things_of<'g>(game: &'g Game, a: &ActionInst) -> impl Iterator<Item = EntityId> + 'g {
+    let n = game.rules()[a.rule as usize].params.len();
+    let a = *a;
+    (0..n)
+        .map(move |i| a.args[i])
+        .filter(|&e| !matches!(game.ty(e), Ty::P | Ty::I | Ty::R))
+}
+
+/// A random walk of `len` actions from `start` that never revisits a state and stays within
+/// `bounds`.
+#[allow(clippy::too_many_arguments)]
 fn walk(
     rng: &mut Pcg64Mcg,
     game: &Game,
+    start: &World,
     len: usize,
     one_object: bool,
     object_last: bool,
     prefix: &[ActionInst],
+    bounds: &Bounds,
 ) -> Option<(Vec<ActionInst>, World)> {
-    let mut w = game.initial.clone();
+    let mut w = start.clone();
     let mut seen: HashSet<Vec<Fact>> = HashSet::new();
     seen.insert(w.facts().to_vec());
     let mut path = Vec::new();
@@ -513,7 +574,7 @@ fn walk(
     let mut next = Vec::new();
     for step in prefix.len()..len {
         successors(game, &w, &mut next, one_object);
-        next.retain(|(_, n)| !seen.contains(n.facts()));
+        next.retain(|(a, n)| !seen.contains(n.facts()) && bounds.allows(game, a, n));
         if object_last && step + 1 == len {
             next.retain(|(a, _)| !game.rules()[a.rule as usize].name.starts_with("go/"));
         }
@@ -609,12 +670,12 @@ fn unlock_openings(game: &Game, max_len: usize) -> Vec<Vec<ActionInst>> {
     out
 }
 
-/// The win condition of a walk: the last action's postconditions, then the facts the walk
-/// added that still hold at its end, in fact order.
-fn win_facts(game: &Game, path: &[ActionInst], end: &World) -> Vec<Fact> {
+/// The win condition of a walk from `start`: the last action's postconditions, then the facts
+/// the walk added that still hold at its end, in fact order.
+fn win_facts(game: &Game, path: &[ActionInst], start: &World, end: &World) -> Vec<Fact> {
     let mut win = grounded(game, path.last().expect("a quest has an action")).1;
     for f in end.facts() {
-        if !game.initial.has(*f) {
+        if !start.has(*f) {
             push_unique(&mut win, f.canonical());
         }
     }
@@ -678,6 +739,18 @@ fn check_config(cfg: &GenerateConfig) -> Result<(), GenerateError> {
             max: MAX_QUEST_LENGTH,
         });
     }
+    if cfg.parallel_quests == 0 || cfg.parallel_quests > MAX_PARALLEL_QUESTS {
+        return Err(GenerateError::BadParallelQuests {
+            asked: cfg.parallel_quests,
+            max: MAX_PARALLEL_QUESTS,
+        });
+    }
+    if cfg.quest_breadth == 0 || cfg.quest_breadth > cfg.quest_length {
+        return Err(GenerateError::BadBreadth {
+            asked: cfg.quest_breadth,
+            quest_length: cfg.quest_length,
+        });
+    }
     Ok(())
 }
 
@@ -720,13 +793,21 @@ pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
             metadata: MetadataJson {
                 walkthrough: Vec::new(),
                 uuid: format!(
-                    "tw-agir-w{}-o{}-q{}-s{}{}{}",
+                    "tw-agir-w{}-o{}-q{}-s{}{}{}{}{}",
                     cfg.world_size,
                     cfg.nb_objects,
                     cfg.quest_length,
                     cfg.seed,
                     if cfg.one_object_quest { "-1obj" } else { "" },
-                    if cfg.doors { "-doors" } else { "" }
+                    if cfg.doors { "-doors" } else { "" },
+                    match cfg.parallel_quests {
+                        1 => String::new(),
+                        n => format!("-p{n}"),
+                    },
+                    match cfg.quest_breadth {
+                        1 => String::new(),
+                        n => format!("-b{n}"),
+                    }
                 ),
             },
             objective: String::new(),
@@ -747,32 +828,16 @@ pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
             } else {
                 &[]
             };
-            let Some((path, end)) = walk(
-                &mut rng,
-                &game,
-                cfg.quest_length,
-                cfg.one_object_quest,
-                object_last,
-                opening,
-            ) else {
-                no_walk += 1;
-                continue;
-            };
-            let win = win_facts(&game, &path, &end);
-            match has_shorter_plan(&game, &win, cfg.quest_length) {
-                Some(false) => {}
-                Some(true) => {
-                    shorter += 1;
-                    continue;
+            match draw_quests(&mut rng, &game, cfg, object_last, opening) {
+                Ok(quests) => {
+                    finish(&mut rng, &mut game_json, &game, &quests);
+                    verify(&game_json)?;
+                    return Ok(game_json);
                 }
-                None => {
-                    too_big += 1;
-                    continue;
-                }
+                Err(Miss::NoWalk) => no_walk += 1,
+                Err(Miss::Shorter) => shorter += 1,
+                Err(Miss::TooBig) => too_big += 1,
             }
-            finish(&mut rng, &mut game_json, &game, &path, &win);
-            verify(&game_json)?;
-            return Ok(game_json);
         }
     }
     let why = if too_big > 0 && too_big >= shorter {
@@ -794,10 +859,84 @@ pub fn generate(cfg: &GenerateConfig) -> Result<GameJson, GenerateError> {
     })
 }
 
-/// Writes the quest, walkthrough and objective into the game.
-fn finish(rng: &mut Pcg64Mcg, g: &mut GameJson, game: &Game, path: &[ActionInst], win: &[Fact]) {
-    let commands: Vec<String> = path.iter().map(|a| game.action_command(a)).collect();
-    let steps: Vec<String> = path
+/// Why a draw of the quests failed.
+enum Miss {
+    /// A walk found no new state to go to.
+    NoWalk,
+    /// A quest can be won in fewer commands than its length.
+    Shorter,
+    /// The shortest-plan check met too many states.
+    TooBig,
+}
+
+/// A quest drawn: its actions and its win condition.
+type Drawn = (Vec<ActionInst>, Vec<Fact>);
+
+/// The lengths of a quest's branches: `len` commands split as evenly as possible.
+fn branch_lengths(len: usize, breadth: usize) -> impl Iterator<Item = usize> {
+    (0..breadth).map(move |b| len / breadth + usize::from(b < len % breadth))
+}
+
+/// Draws the game's quests, one after another: each quest's branches are walks on disjoint
+/// things, each from where the last ended, none undoing an earlier branch's or quest's win;
+/// a quest's win condition joins its branches' and must need all its commands.
+fn draw_quests(
+    rng: &mut Pcg64Mcg,
+    game: &Game,
+    cfg: &GenerateConfig,
+    object_last: bool,
+    opening: &[ActionInst],
+) -> Result<Vec<Drawn>, Miss> {
+    let mut quests = Vec::new();
+    let mut w = game.initial.clone();
+    let mut protect: Vec<Fact> = Vec::new();
+    for q in 0..cfg.parallel_quests {
+        let (mut path, mut win, mut avoid) = (Vec::new(), Vec::new(), Vec::new());
+        for (b, len) in branch_lengths(cfg.quest_length, cfg.quest_breadth).enumerate() {
+            let prefix = if q == 0 && b == 0 && opening.len() <= len {
+                opening
+            } else {
+                &[]
+            };
+            let bounds = Bounds {
+                protect: protect.clone(),
+                avoid: avoid.clone(),
+            };
+            let (p, end) = walk(
+                rng,
+                game,
+                &w,
+                len,
+                cfg.one_object_quest,
+                object_last,
+                prefix,
+                &bounds,
+            )
+            .ok_or(Miss::NoWalk)?;
+            let branch_win = win_facts(game, &p, &w, &end);
+            for f in &branch_win {
+                push_unique(&mut win, *f);
+                push_unique(&mut protect, *f);
+            }
+            avoid.extend(p.iter().flat_map(|a| things_of(game, a)));
+            path.extend(p);
+            w = end;
+        }
+        match has_shorter_plan(game, &win, cfg.quest_length) {
+            Some(false) => {}
+            Some(true) => return Err(Miss::Shorter),
+            None => return Err(Miss::TooBig),
+        }
+        quests.push((path, win));
+    }
+    Ok(quests)
+}
+
+/// Writes the quests, walkthrough and objective into the game.
+fn finish(rng: &mut Pcg64Mcg, g: &mut GameJson, game: &Game, quests: &[Drawn]) {
+    let all: Vec<ActionInst> = quests.iter().flat_map(|q| q.0.iter().copied()).collect();
+    let commands: Vec<String> = all.iter().map(|a| game.action_command(a)).collect();
+    let steps: Vec<String> = all
         .iter()
         .map(|a| {
             let r = &game.rules()[a.rule as usize];
@@ -816,13 +955,25 @@ fn finish(rng: &mut Pcg64Mcg, g: &mut GameJson, game: &Game, path: &[ActionInst]
         })
         .collect();
     let objective = text::objective(rng, &steps);
-    let q = &mut g.quests[0];
-    q.desc = objective.clone();
-    q.commands = commands.clone();
-    let ev = &mut q.win_events[0];
-    ev.commands = commands.clone();
-    ev.actions = path.iter().map(|a| action_json(game, a)).collect();
-    ev.condition = trigger_json(game, win);
+    let template = g.quests[0].clone();
+    g.quests.clear();
+    let mut first = 0;
+    for (path, win) in quests {
+        let mut q = template.clone();
+        let range = first..first + path.len();
+        first = range.end;
+        q.desc = if quests.len() == 1 {
+            objective.clone()
+        } else {
+            text::objective(rng, &steps[range.clone()])
+        };
+        q.commands = commands[range].to_vec();
+        let ev = &mut q.win_events[0];
+        ev.commands = q.commands.clone();
+        ev.actions = path.iter().map(|a| action_json(game, a)).collect();
+        ev.condition = trigger_json(game, win);
+        g.quests.push(q);
+    }
     g.metadata.walkthrough = commands;
     g.objective = objective;
 }
