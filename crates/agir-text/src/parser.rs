@@ -351,16 +351,20 @@ fn choose(
     }
     let inv = game.inventory_entity();
     let held = |e: &EntityId| world.holds(Pred::In, *e, inv);
-    match prefer {
-        Prefer::Held if cands.iter().any(held) => cands.retain(held),
-        Prefer::NotHeld if cands.iter().any(|e| !held(e)) => cands.retain(|e| !held(e)),
-        _ => {}
+    // TextWorld's rule runs before the Standard Rules' "very unlikely to mean taking what's
+    // already carried" (`take passkey` with a held `passkey` and a `cuboid passkey` in a
+    // box: the held one), and the "does the player mean" score outweighs a grammar token's
+    // preference for held things.
+    if let Some(l) = likely {
+        if cands.iter().any(|e| l(*e)) {
+            cands.retain(|e| l(*e));
+        }
     }
     if cands.len() > 1 {
-        if let Some(l) = likely {
-            if cands.iter().any(|e| l(*e)) {
-                cands.retain(|e| l(*e));
-            }
+        match prefer {
+            Prefer::Held if cands.iter().any(held) => cands.retain(held),
+            Prefer::NotHeld if cands.iter().any(|e| !held(e)) => cands.retain(|e| !held(e)),
+            _ => {}
         }
     }
     if cands.len() == 1 {

@@ -76,18 +76,19 @@ fn a_game_without_the_players_room_is_reported_and_the_other_files_still_replay(
 /// The games of other shapes than the thesis' (`conformance/textworld-wide/`, listed with their
 /// tw-make commands in CONFORMANCE.md): larger worlds, parallel quests, quest breadth, a
 /// one-room world, coin collectors of 30 and 100 rooms, tw-simple and tw-treasure_hunter won
-/// and lost. Every logic field of every step and probe is equal, except in the two games whose
-/// names share words across two nouns (`chest` / `formless chest`, `passkey` / `cuboid
-/// passkey`), where Inform's disambiguation of two ambiguous nouns is not all copied
-/// (CONFORMANCE.md, known deviation 2): there only probes of such commands may differ, and no
-/// more than they do now.
+/// and lost. Every logic field of every step and probe is equal, except one probe of par-1
+/// (names sharing words: `chest` / `formless chest`), made right after Inform asked "Which do
+/// you mean ...?", which Inform reads as the answer to its question (CONFORMANCE.md, known
+/// deviation 2); no more than that may differ.
 #[test]
 fn wider_games_replay_with_equal_logic() {
     use agir_text::conformance::load;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance/textworld-wide");
     let games = agir_text::conformance::games_in(&dir).unwrap();
     assert!(games.len() >= 14, "{} games", games.len());
-    let known: &[(&str, usize)] = &[("par-1", 1), ("par-2", 14)];
+    // par-1: one probe right after Inform asked "Which do you mean ...?", which Inform reads
+    // as the answer to that question (CONFORMANCE.md, deviation 2).
+    let known: &[(&str, usize)] = &[("par-1", 1)];
     for g in &games {
         let case = load(g).unwrap_or_else(|e| panic!("{e}"));
         let r = replay(&case);
