@@ -18,6 +18,16 @@ const MESSAGE_WORDS: &str = "a above achieve already and answers any appears are
     unexpected unlock unlocked up verb wanting way welded shut west with would you your \
     pardon beg sorry textworld";
 
+/// The words the cooking games' messages and food names add (`You fried the ...`, `a sliced
+/// roasted ...`, `Something still needs to be cut.`), with four of the standard texts' that
+/// [`MESSAGE_WORDS`] lacks (`Not bad.`, `*** You lost! ***`, `You see nothing special about`,
+/// the article `some`): added after a cooking game's own words, so that the vocabularies of
+/// other games keep their ids.
+const COOKING_WORDS: &str = "adding bad burned can cannot carrying chop chopped cook cooked \
+    cooking cut cuttable cutting dice diced drink either food fried grilled how knife lost many \
+    meal miss needs prepare raw requires roasted should slice sliced some source specify still \
+    too want heat about special";
+
 /// Words to token ids. Id 0 is padding, id 1 an unknown word.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Vocabulary {
@@ -156,8 +166,8 @@ impl Vocabulary {
     }
 
     /// The base vocabulary plus every word a game's JSON (as `tw-make` writes it) can print: its
-    /// entities' names, nouns, adjectives and descriptions (Inform substitutions left out) and
-    /// its objective.
+    /// entities' names, nouns, adjectives and descriptions (Inform substitutions left out), its
+    /// objective, and for a cooking game (tw-cooking) the cooking messages' words.
     pub fn for_game_json(json: &str) -> Result<Vocabulary, VocabularyError> {
         let value: serde_json::Value =
             serde_json::from_str(json).map_err(|e| VocabularyError::File {
@@ -177,6 +187,12 @@ impl Vocabulary {
         }
         if let Some(text) = value["objective"].as_str() {
             v.add_text(text)?;
+        }
+        let cooking = value["KB"]["logic"]
+            .as_str()
+            .is_some_and(|l| l.contains("make/recipe/"));
+        if cooking {
+            v.add_text(COOKING_WORDS)?;
         }
         Ok(v)
     }

@@ -150,3 +150,35 @@ fn cooking_games_replay_with_equal_logic() {
     }
     assert!(failed.is_empty(), "logic differences in {failed:?}");
 }
+
+/// A cooking game's vocabulary knows every word its texts print (the cooking messages
+/// included): no recorded feedback, description or inventory after the opening banner, and no
+/// probe's answer, tokenizes to an unknown word.
+#[test]
+fn a_cooking_games_vocabulary_covers_its_texts() {
+    use agir_text::Vocabulary;
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("conformance/textworld-cooking");
+    let mut missing = std::collections::BTreeSet::new();
+    for g in agir_text::conformance::games_in(&dir).unwrap() {
+        let json = std::fs::read_to_string(&g).unwrap();
+        let v = Vocabulary::for_game_json(&json).unwrap();
+        let case = agir_text::conformance::load(&g).unwrap();
+        let probed = case.probes.iter().flat_map(|p| p.strings.iter());
+        let traced = case
+            .trace
+            .iter()
+            .skip(1)
+            .flat_map(|l| [&l.feedback, &l.description, &l.inventory]);
+        for text in traced.chain(probed) {
+            {
+                for w in text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '\'')) {
+                    if !w.is_empty() && v.id(&w.to_lowercase()) == Vocabulary::UNK {
+                        missing.insert(w.to_lowercase());
+                    }
+                }
+            }
+        }
+    }
+    assert!(missing.is_empty(), "unknown words: {missing:?}");
+}
