@@ -265,10 +265,14 @@ impl QuestTracker {
                 win: q
                     .completable
                     .then(|| EventProgress::new(game, &q.actions, &q.win)),
+                // A losing event keeps no tree: TextWorld tracks one, but what it could change
+                // (the event frozen untriggerable, so the quest never counts as failed) shows in
+                // nothing TextWorld gives: the game is lost by Inform's every-turn rule when the
+                // condition holds, and the policy is gone then. Only its trigger is checked.
                 fail: q
                     .fail
                     .iter()
-                    .map(|f| EventProgress::new(game, &f.actions, &f.conditions))
+                    .map(|f| EventProgress::new(game, &[], &f.conditions))
                     .collect(),
             })
             .collect();

@@ -182,27 +182,39 @@ impl Act {
 pub(crate) struct Elem {
     pub act: Arc<Act>,
     parent: Option<Arc<Elem>>,
+    /// [`Elem::required`], computed once (an element never changes once pushed).
+    required: std::sync::OnceLock<Vec<Fact>>,
 }
 
 impl Elem {
     /// TextWorld's `_required_facts`: the preconditions of the element and its parents, less
     /// what each step down adds.
-    fn required(&self) -> Vec<Fact> {
-        let mut set = self.act.pre.clone();
-        let mut node = self;
-        while let Some(p) = node.parent.as_deref() {
-            set.extend_from_slice(&p.act.pre);
-            set = sorted(set);
-            set = minus(&set, &node.act.added);
-            node = p;
+    fn required(&self) -> &[Fact] {
+        self.required.get_or_init(|| {
+            let mut set = self.act.pre.clone();
+            let mut node = self;
+            while let Some(p) = node.parent.as_deref() {
+                set.extend_from_slice(&p.act.pre);
+                set = sorted(set);
+                set = minus(&set, &node.act.added);
+                node = p;
+            }
+            set
+        })
+    }
+
+    fn new(act: Arc<Act>, parent: Option<Arc<Elem>>) -> Elem {
+        Elem {
+            act,
+            parent,
+            required: std::sync::OnceLock::new(),
         }
-        set
     }
 }
 
 /// TextWorld's `ActionDependencyTreeElement.__lt__`.
 fn before(a: &Elem, b: &Elem) -> bool {
-    overlap(&b.act.removed, &a.required()) > overlap(&a.act.removed, &b.required())
+    overlap(&b.act.removed, a.required()) > overlap(&a.act.removed, b.required())
 }
 
 #[derive(Clone, Debug)]
@@ -294,8 +306,7 @@ impl Tree {
     /// Adds `act` where it is needed (a root if the tree is empty); whether it was added.
     pub fn push(&mut self, act: Arc<Act>) -> bool {
         if self.roots.is_empty() {
-            self.roots
-                .push(Node::leaf(Arc::new(Elem { act, parent: None })));
+            self.roots.push(Node::leaf(Arc::new(Elem::new(act, None))));
             return true;
         }
         let mut marks = Vec::new();
@@ -306,7 +317,7 @@ impl Tree {
         if last.is_none() {
             return false;
         }
-        let elem = Arc::new(Elem { act, parent: last });
+        let elem = Arc::new(Elem::new(act, last));
         let mut i = 0;
         for r in &mut self.roots {
             r.attach(&elem, &marks, &mut i);
