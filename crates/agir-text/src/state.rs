@@ -188,7 +188,22 @@ fn search(
         }
         return true;
     }
-    for f in pred_range(facts, atom.pred) {
+    // Facts sort by predicate, then by their arguments in order: the arguments bound so far,
+    // from the first, narrow the scan to one contiguous run.
+    let mut key = (atom.pred as u32) << 24;
+    let mut span = 1u32 << 24;
+    for i in 0..n {
+        let e = b[atom.args[i] as usize];
+        if e == NONE {
+            break;
+        }
+        let shift = 16 - 8 * i as u32;
+        key |= (e as u32) << shift;
+        span = 1 << shift;
+    }
+    let lo = facts.partition_point(|f| f.0 < key);
+    let hi = lo + facts[lo..].partition_point(|f| f.0 < key + span);
+    for f in &facts[lo..hi] {
         let saved = *b;
         let mut ok = true;
         for i in 0..n {
