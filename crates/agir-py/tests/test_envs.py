@@ -324,3 +324,33 @@ def test_bad_input_raises_clear_python_errors():
         env.reset(seed=-1)
     with pytest.raises(ValueError, match="2\\*\\*64"):
         env.reset(seed=2**64)
+
+
+def test_a_cooking_game_plays_to_the_meal():
+    """tw-cooking's games (First TextWorld Problems) through the same env: the recipe's
+    walkthrough, with the cooking commands among the template actions, wins with the full
+    score; eating an ingredient instead loses."""
+    import json
+    from pathlib import Path
+
+    game = (
+        Path(__file__).resolve().parents[2]
+        / "agir-text/conformance/textworld-cooking/cook2-1.game.json"
+    )
+    walkthrough = json.loads(game.read_text())["metadata"]["walkthrough"]
+    env = gym.make("agir/TextWorld-v0", game=str(game), actions="templates")
+    obs, info = env.reset(seed=0)
+    commands = env.unwrapped.commands
+    assert "prepare meal" in commands and any(c.startswith("cook ") for c in commands)
+    for command in walkthrough:
+        assert command in info["admissible_commands"], command
+        obs, reward, terminated, truncated, info = env.step(command)
+    assert terminated and info["won"] and info["score"] == info["max_score"] == 8
+    assert "You eat the meal" in obs
+    env.reset(seed=0)
+    for command in walkthrough[:7]:  # ... take yellow bell pepper from fridge
+        obs, reward, terminated, truncated, info = env.step(command)
+    obs, reward, terminated, truncated, info = env.step("eat red potato")
+    assert obs == "You should cook the red potato first." and not terminated
+    obs, reward, terminated, truncated, info = env.step("eat yellow bell pepper")
+    assert terminated and info["lost"] and not info["won"], obs
