@@ -9,12 +9,15 @@ use proptest::prelude::*;
 use proptest::sample::Index;
 use serde_json::Value;
 
-const GAMES: [&str; 5] = [
+const GAMES: [&str; 7] = [
     include_str!("../conformance/textworld/g1.game.json"),
     include_str!("../conformance/textworld/g2.game.json"),
     include_str!("../conformance/textworld/g3.game.json"),
     include_str!("../conformance/textworld/g4.game.json"),
     include_str!("../conformance/textworld/g5.game.json"),
+    // tw-cooking, and tw-cooking with `--drop`'s limited inventory.
+    include_str!("../conformance/textworld-cooking/cook2-1.game.json"),
+    include_str!("../conformance/textworld-cooking/cook3-2.game.json"),
 ];
 
 /// One structural edit of a JSON document, at a node chosen by its pre-order index.
@@ -314,7 +317,9 @@ fn word() -> impl Strategy<Value = String> {
             "s", "e", "w", "from", "with", "on", "into", "in", "the", "pick", "up", "wait", "z",
             "save", "restore", "restart", "undo", "quit", "q", "key", "locker", "box", "door",
             "chest", "fly", "larva", "type", "latchkey", "bread", "whisk", "all", "it", "and",
-            "then", ".", ",",
+            "then", ".", ",", "cook", "slice", "dice", "chop", "cut", "prune", "prepare", "meal",
+            "drink", "using", "knife", "stove", "oven", "bbq", "red", "potato", "yellow", "bell",
+            "pepper", "fridge", "counter", "cookbook", "recipe",
         ]).prop_map(String::from),
         1 => "\\PC{0,12}",
     ]
