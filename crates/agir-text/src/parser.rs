@@ -370,13 +370,43 @@ fn choose(
     if cands.len() == 1 {
         Ok((cands[0], true))
     } else {
-        Err(ParseError::WhichOne(cands))
+        Err(which_one(game, world, cands))
     }
+}
+
+/// Inform's question among things that match equally well, listing them in the order its
+/// scope search meets them: the object tree depth first, each holder's contents most recently
+/// moved first (the player, with what it carries, is one of the room's contents).
+fn which_one(game: &Game, world: &World, mut cands: Vec<EntityId>) -> ParseError {
+    let inv = game.inventory_entity();
+    let path = |e: EntityId| -> Vec<i32> {
+        let mut chain = vec![world.stamp(e)];
+        let mut x = e;
+        // Holders nest a few deep at most (a thing in a container on nothing else).
+        for _ in 0..8 {
+            match world.location(x) {
+                Some((Pred::In, h)) if h == inv => {
+                    chain.push(world.stamp(game.player_entity()));
+                    break;
+                }
+                Some((Pred::In | Pred::On, h)) => {
+                    chain.push(world.stamp(h));
+                    x = h;
+                }
+                _ => break,
+            }
+        }
+        chain.reverse();
+        chain
+    };
+    cands.sort_by_cached_key(|e| std::cmp::Reverse(path(*e)));
+    ParseError::WhichOne(cands)
 }
 
 /// The best match for a noun (no preference): (thing, words used).
 fn match_noun(
     game: &Game,
+    world: &World,
     words: &[Word],
     scope: &[EntityId],
 ) -> Result<(EntityId, usize), ParseError> {
@@ -384,7 +414,7 @@ fn match_noun(
     if c.len() == 1 {
         Ok((c[0], used))
     } else {
-        Err(ParseError::WhichOne(c))
+        Err(which_one(game, world, c))
     }
 }
 
@@ -635,7 +665,7 @@ fn resolve_take(
                 .collect(),
             Err(_) => scope.to_vec(),
         };
-        let (n, used) = match_noun(game, words, &inside)?;
+        let (n, used) = match_noun(game, world, words, &inside)?;
         if words.get(used).map(|w| w.text.as_str()) != Some("from") {
             return Err(ParseError::NotUnderstood);
         }

@@ -85,6 +85,11 @@ impl World {
         None
     }
 
+    /// When `e` last moved, as an order (larger = later; initially the declaration order).
+    pub(crate) fn stamp(&self, e: EntityId) -> i32 {
+        self.stamps.get(e as usize).copied().unwrap_or(i32::MIN)
+    }
+
     /// The things `p(x, holder)` in listing order (most recently moved first), into `out`.
     pub fn contents(&self, p: Pred, holder: EntityId, out: &mut Vec<EntityId>) {
         out.clear();
