@@ -95,6 +95,9 @@ pub struct Entity {
     /// The name used in commands and text (`None` for `P` and `I`).
     pub name: Option<String>,
     indefinite: String,
+    /// Whether the game gives the article (`some milk`); otherwise Inform picks `a` or `an`
+    /// from the first letter printed.
+    explicit_article: bool,
     desc: Option<Vec<Node>>,
     /// Dictionary words of the name (ids into the game's vocabulary), for the parser.
     pub(crate) words: Vec<u16>,
@@ -254,6 +257,7 @@ impl Game {
                 ty,
                 name,
                 indefinite,
+                explicit_article: info.indefinite.is_some(),
                 desc: None,
                 words: Vec::new(),
             });
@@ -528,6 +532,11 @@ impl Game {
 
     pub(crate) fn indefinite(&self, e: EntityId) -> &str {
         &self.entities[e as usize].indefinite
+    }
+
+    /// Whether the game gives the entity's indefinite article itself.
+    pub(crate) fn explicit_article(&self, e: EntityId) -> bool {
+        self.entities[e as usize].explicit_article
     }
 
     pub(crate) fn desc(&self, e: EntityId) -> Option<&[Node]> {

@@ -258,9 +258,27 @@ pub fn list(game: &Game, world: &World, things: &[EntityId], out: &mut String) {
         if i > 0 {
             out.push_str(if i + 1 == things.len() { " and " } else { ", " });
         }
-        out.push_str(game.indefinite(e));
-        out.push(' ');
+        // Inform picks `a` or `an` from the first letter it prints, the food's state included
+        // (`an orange bell pepper`, `a roasted orange bell pepper`), unless the game gives the
+        // article.
+        let at = out.len();
         food_state(game, world, e, out);
+        let article = match out[at..].chars().next() {
+            Some(c) if !game.explicit_article(e) => {
+                if "aeiouAEIOU".contains(c) {
+                    "an "
+                } else {
+                    "a "
+                }
+            }
+            _ => "",
+        };
+        if article.is_empty() {
+            out.insert_str(at, game.indefinite(e));
+            out.insert(at + game.indefinite(e).len(), ' ');
+        } else {
+            out.insert_str(at, article);
+        }
         out.push_str(game.name(e));
     }
 }
