@@ -777,9 +777,7 @@ impl Session {
                 // TextWorld detects the action from Inform's event text, which names the thing
                 // as examining does: a food named with its state (`examining the raw
                 // potato`) matches no action.
-                let mut state = String::new();
-                text::food_state(g, w, x, &mut state);
-                let a = if !state.is_empty() {
+                let a = if text::has_food_state(g, w, x) {
                     None
                 } else if g.ty(x) == Ty::D {
                     self.bind(ids.examine_d, &[("r", room), ("d", x)])

@@ -309,27 +309,50 @@ pub fn food_state(game: &Game, world: &World, e: EntityId, out: &mut String) {
 /// Inform's `type of cooking` of a food or an ingredient other than `raw` (its default):
 /// `grilled`, `roasted` or `fried`, from the facts.
 pub fn cooking_of(world: &World, e: EntityId) -> Option<&'static str> {
-    [
-        (Pred::Grilled, "grilled"),
-        (Pred::Roasted, "roasted"),
-        (Pred::Fried, "fried"),
-    ]
-    .into_iter()
-    .find(|(p, _)| world.holds(*p, e, crate::logic::NONE))
-    .map(|(_, w)| w)
+    first_held(
+        world,
+        e,
+        [
+            (Pred::Grilled, "grilled"),
+            (Pred::Roasted, "roasted"),
+            (Pred::Fried, "fried"),
+        ],
+    )
 }
 
 /// Inform's `type of cutting` other than `uncut` (its default): `sliced`, `diced` or
 /// `chopped`, from the facts.
 pub fn cutting_of(world: &World, e: EntityId) -> Option<&'static str> {
-    [
-        (Pred::Sliced, "sliced"),
-        (Pred::Diced, "diced"),
-        (Pred::Chopped, "chopped"),
-    ]
-    .into_iter()
-    .find(|(p, _)| world.holds(*p, e, crate::logic::NONE))
-    .map(|(_, w)| w)
+    first_held(
+        world,
+        e,
+        [
+            (Pred::Sliced, "sliced"),
+            (Pred::Diced, "diced"),
+            (Pred::Chopped, "chopped"),
+        ],
+    )
+}
+
+/// The word of the first of `values` whose predicate holds of `e`.
+fn first_held(
+    world: &World,
+    e: EntityId,
+    values: [(Pred, &'static str); 3],
+) -> Option<&'static str> {
+    values
+        .into_iter()
+        .find(|(p, _)| world.holds(*p, e, crate::logic::NONE))
+        .map(|(_, w)| w)
+}
+
+/// Whether [`food_state`] prints anything for `e` (without building the text).
+pub fn has_food_state(game: &Game, world: &World, e: EntityId) -> bool {
+    game.ty(e).kind() == Ty::F
+        && (cutting_of(world, e).is_some()
+            || world.holds(Pred::NeedsCooking, e, crate::logic::NONE)
+            || world.holds(Pred::Burned, e, crate::logic::NONE)
+            || cooking_of(world, e).is_some())
 }
 
 /// Drops the spaces Inform does not print at the start of a line.

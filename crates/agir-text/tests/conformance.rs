@@ -2,6 +2,16 @@
 
 use agir_text::conformance::{case_from, replay, shipped};
 
+/// Prints a replay's differences per field, with the examples the report kept.
+fn show_differences(r: &agir_text::conformance::Report) {
+    for (f, d) in r.logic.iter().chain(r.text.iter()) {
+        println!("  {f}: {}", d.count);
+        for e in &d.examples {
+            println!("    {}: expected {} got {}", e.at, e.expected, e.got);
+        }
+    }
+}
+
 #[test]
 fn shipped_traces_replay_with_equal_logic() {
     let mut text_total = 0;
@@ -15,12 +25,7 @@ fn shipped_traces_replay_with_equal_logic() {
             r.logic_count(),
             r.text_count()
         );
-        for (f, d) in r.logic.iter().chain(r.text.iter()) {
-            println!("  {f}: {}", d.count);
-            for e in &d.examples {
-                println!("    {}: expected {} got {}", e.at, e.expected, e.got);
-            }
-        }
+        show_differences(&r);
         assert_eq!(r.steps, 60);
         assert_eq!(
             r.probes,
@@ -138,12 +143,7 @@ fn cooking_games_replay_with_equal_logic() {
             r.logic_count(),
             r.text_count()
         );
-        for (f, d) in r.logic.iter().chain(r.text.iter()) {
-            println!("  {f}: {}", d.count);
-            for e in d.examples.iter().take(3) {
-                println!("    {}: expected {} got {}", e.at, e.expected, e.got);
-            }
-        }
+        show_differences(&r);
         if !r.passed() {
             failed.push(case.name.clone());
         }
