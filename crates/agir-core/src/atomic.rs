@@ -14,8 +14,7 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// `path`; the directory is fsynced too (on Unix) so the rename survives a power cut.
 ///
 /// On error the temporary file is removed and `path` is untouched. Missing parent directories
-/// are not created. The error is the system's: callers name the path in their own
-/// ([`write_atomic_at`] does it for them).
+/// are not created. The error is the system's: callers name the path in their own.
 pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> io::Result<()> {
     let path = path.as_ref();
     let name = path.file_name().ok_or_else(|| {
@@ -54,12 +53,6 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> io::Result<()> {
     }
     sync_dir(&dir);
     Ok(())
-}
-
-/// [`write_atomic`] with an error message that names the file (`cannot write PATH: ...`).
-pub fn write_atomic_at(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), String> {
-    let path = path.as_ref();
-    write_atomic(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Makes a rename in `dir` durable. Best effort: some file systems refuse to fsync a directory,

@@ -73,6 +73,8 @@ pub struct VecEnv<E: Env> {
     episode_returns: Vec<f64>,
     episode_lengths: Vec<u64>,
     seed: u64,
+    /// The number of copy 0 in episode seeds ([`VecEnv::reset_numbered`]).
+    first_id: u64,
     autoreset: AutoReset,
     /// Copies whose episode ended on the last step and that the next step resets
     /// ([`AutoReset::NextStep`] only).
@@ -115,6 +117,7 @@ impl<E: Env + Send> VecEnv<E> {
             episode_returns: vec![0.0; n],
             episode_lengths: vec![0; n],
             seed: 0,
+            first_id: 0,
             autoreset: AutoReset::SameStep,
             pending: vec![false; n],
             pool: None,
@@ -175,7 +178,17 @@ impl<E: Env + Send> VecEnv<E> {
 
     /// Resets every copy for a run seeded with `seed`.
     pub fn reset(&mut self, seed: u64) {
+        self.reset_numbered(seed, 0, 0);
+    }
+
+    /// [`VecEnv::reset`] for a vector that is part of a larger set: copy `i` is environment
+    /// `first_id + i` of the run and its episodes are numbered from `first_episode`, so episode
+    /// `e` of copy `i` is seeded with [`episode_seed`]`(seed, first_id + i, e)` (IMPALA's actor
+    /// threads each hold such a slice; a resumed run starts its episode numbers above every
+    /// one used before).
+    pub fn reset_numbered(&mut self, seed: u64, first_id: u64, first_episode: u64) {
         self.seed = seed;
+        self.first_id = first_id;
         let len = self.obs_len;
         for (i, (env, obs)) in self
             .envs
@@ -183,9 +196,9 @@ impl<E: Env + Send> VecEnv<E> {
             .zip(self.obs.chunks_mut(len))
             .enumerate()
         {
-            env.reset(episode_seed(seed, i as u64, 0), obs);
+            env.reset(episode_seed(seed, first_id + i as u64, first_episode), obs);
         }
-        self.episode.fill(0);
+        self.episode.fill(first_episode);
         self.pending.fill(false);
         self.running_return.fill(0.0);
         self.running_length.fill(0);
@@ -198,10 +211,25 @@ impl<E: Env + Send> VecEnv<E> {
 
     /// Steps copy `i` with `actions[i]`, auto-resetting copies whose episode ended.
     pub fn step(&mut self, actions: &[E::Action]) -> Result<(), VecError> {
-        if actions.len() != self.envs.len() {
+        // Unit answers take no memory: nothing is allocated.
+        let mut none = vec![(); self.envs.len()];
+        self.step_inspect(actions, &mut none, |_| ())
+    }
+
+    /// [`VecEnv::step`], reading each copy right after its step and before any auto-reset:
+    /// `out[i] = inspect(&copy i)`. This is how a caller sees the full state an episode ended
+    /// in (a state key, a goal test) though the copy has already started its next episode when
+    /// the step returns; the new episode's state is read from [`VecEnv::envs`] after it.
+    pub fn step_inspect<R: Send>(
+        &mut self,
+        actions: &[E::Action],
+        out: &mut [R],
+        inspect: impl Fn(&E) -> R + Sync,
+    ) -> Result<(), VecError> {
+        if actions.len() != self.envs.len() || out.len() != self.envs.len() {
             return Err(VecError::WrongActionCount {
                 expected: self.envs.len(),
-                got: actions.len(),
+                got: actions.len().min(out.len()),
             });
         }
         for (index, (env, a)) in self.envs.iter().zip(actions).enumerate() {
@@ -209,15 +237,17 @@ impl<E: Env + Send> VecEnv<E> {
                 .map_err(|source| VecError::BadAction { index, source })?;
         }
         let len = self.obs_len;
-        let seed = self.seed;
+        let (seed, first_id) = (self.seed, self.first_id);
         let mode = self.autoreset;
+        let inspect = &inspect;
         match &self.pool {
             None => {
-                for (i, action) in actions.iter().enumerate() {
+                for (i, (action, out)) in actions.iter().zip(out.iter_mut()).enumerate() {
                     step_one(
-                        seed,
+                        (seed, first_id),
                         i,
                         mode,
+                        (inspect, out),
                         Slot {
                             env: &mut self.envs[i],
                             action,
@@ -241,6 +271,7 @@ impl<E: Env + Send> VecEnv<E> {
             }
             Some(pool) => {
                 let slots = (
+                    out.par_iter_mut(),
                     self.envs.par_iter_mut(),
                     actions.par_iter(),
                     self.obs.par_chunks_mut(len),
@@ -262,12 +293,13 @@ impl<E: Env + Send> VecEnv<E> {
                 );
                 pool.install(|| {
                     slots.into_par_iter().enumerate().try_for_each(|(i, s)| {
-                        let (env, action, obs, fin, r, term, trunc, rej, eff, ep, stats) = s;
+                        let (out, env, action, obs, fin, r, term, trunc, rej, eff, ep, stats) = s;
                         let (ret, length, ep_ret, ep_len, pending) = stats;
                         step_one(
-                            seed,
+                            (seed, first_id),
                             i,
                             mode,
+                            (inspect, out),
                             Slot {
                                 env,
                                 action,
@@ -290,6 +322,57 @@ impl<E: Env + Send> VecEnv<E> {
                 })
             }
         }
+    }
+
+    /// Puts copy `i` back into its episode `episode` after `actions`: resets it with that
+    /// episode's seed and replays them (every environment is deterministic given its seed and
+    /// actions), its running return and length those of the replayed steps. For resuming a run
+    /// from a checkpoint that keeps the actions of each running episode. An error if an action
+    /// is refused or the episode ends before the last one (the checkpoint is not of this
+    /// environment).
+    pub fn restore_copy(
+        &mut self,
+        i: usize,
+        episode: u64,
+        actions: &[E::Action],
+    ) -> Result<(), VecError> {
+        let n = self.envs.len();
+        let Some(env) = self.envs.get_mut(i) else {
+            return Err(VecError::Invalid(format!(
+                "copy {i} of a vector of {n} environments"
+            )));
+        };
+        let len = self.obs_len;
+        let obs = &mut self.obs[i * len..(i + 1) * len];
+        env.reset(
+            episode_seed(self.seed, self.first_id + i as u64, episode),
+            obs,
+        );
+        let (mut ret, mut length) = (0.0, 0);
+        for (k, a) in actions.iter().enumerate() {
+            let st = env
+                .step(a, obs)
+                .map_err(|source| VecError::BadAction { index: i, source })?;
+            ret += st.reward;
+            length += 1;
+            if st.done() {
+                return Err(VecError::Invalid(format!(
+                    "replaying environment {i}'s episode: it ended at step {} of {}",
+                    k + 1,
+                    actions.len()
+                )));
+            }
+        }
+        self.episode[i] = episode;
+        self.pending[i] = false;
+        self.running_return[i] = ret;
+        self.running_length[i] = length;
+        Ok(())
+    }
+
+    /// The index of each copy's current episode (the `e` of its seed).
+    pub fn episodes(&self) -> &[u64] {
+        &self.episode
     }
 
     /// The current observations, `[N, ...obs shape]`.
@@ -372,12 +455,21 @@ struct Slot<'a, E: Env> {
     episode_length: &'a mut u64,
 }
 
-/// Steps copy `i`, recording its outputs and auto-resetting it when its episode ended.
-fn step_one<E: Env>(seed: u64, i: usize, mode: AutoReset, s: Slot<'_, E>) -> Result<(), VecError> {
+/// Steps copy `i`, recording its outputs, then `inspect`s it, then auto-resets it when its
+/// episode ended. `seeds` is the run's seed and the number of copy 0.
+fn step_one<E: Env, R>(
+    seeds: (u64, u64),
+    i: usize,
+    mode: AutoReset,
+    (inspect, out): (&impl Fn(&E) -> R, &mut R),
+    s: Slot<'_, E>,
+) -> Result<(), VecError> {
+    let (seed, id) = (seeds.0, seeds.1 + i as u64);
     if *s.pending {
         // NextStep: the episode ended on the last step; this step starts the next one.
         *s.pending = false;
-        s.env.reset(episode_seed(seed, i as u64, *s.episode), s.obs);
+        s.env.reset(episode_seed(seed, id, *s.episode), s.obs);
+        *out = inspect(s.env);
         *s.reward = 0.0;
         *s.terminated = false;
         *s.truncated = false;
@@ -396,6 +488,7 @@ fn step_one<E: Env>(seed: u64, i: usize, mode: AutoReset, s: Slot<'_, E>) -> Res
     *s.effective = st.feedback.effective;
     *s.running_return += st.reward;
     *s.running_length += 1;
+    *out = inspect(s.env);
     if st.done() {
         *s.episode_return = *s.running_return;
         *s.episode_length = *s.running_length;
@@ -405,7 +498,7 @@ fn step_one<E: Env>(seed: u64, i: usize, mode: AutoReset, s: Slot<'_, E>) -> Res
         match mode {
             AutoReset::SameStep => {
                 s.final_obs.copy_from_slice(s.obs);
-                s.env.reset(episode_seed(seed, i as u64, *s.episode), s.obs);
+                s.env.reset(episode_seed(seed, id, *s.episode), s.obs);
             }
             AutoReset::NextStep => *s.pending = true,
         }

@@ -250,3 +250,63 @@ fn next_step_autoreset_returns_the_last_observation_then_resets_on_the_following
     v.step(&[1]).unwrap();
     assert_eq!(v.observations()[1], 1);
 }
+
+#[test]
+fn inspection_sees_the_state_that_ended_the_episode_and_numbered_copies_take_their_seeds() {
+    use agir_core::seed::episode_seed;
+    // Copies 0..3 of a vector numbered from 10, episodes from 4: copy i starts as environment
+    // 10 + i's episode 4 would, stand-alone.
+    let mut v = VecEnv::new((0..3).map(|_| Line::new(6)).collect())
+        .unwrap()
+        .with_threads(2)
+        .unwrap();
+    v.reset_numbered(9, 10, 4);
+    for i in 0..3u64 {
+        let mut alone = Line::new(6);
+        let mut obs = [0u8; 2];
+        alone.reset(episode_seed(9, 10 + i, 4), &mut obs);
+        assert_eq!(&v.observations()[i as usize * 2..][..2], &obs);
+    }
+    assert_eq!(v.episodes(), &[4, 4, 4]);
+    // Walk right until every copy has finished an episode: the inspection of the finishing
+    // step sees the goal cell, though the copy has already been reset when the step returns.
+    let mut seen = vec![0u8; 3];
+    let mut ended = [0u64; 3];
+    for _ in 0..6 {
+        v.step_inspect(&[1, 1, 1], &mut seen, |e| e.pos).unwrap();
+        for i in 0..3 {
+            if v.terminated()[i] {
+                ended[i] += 1;
+                assert_eq!(seen[i], 5, "inspected before the reset");
+                assert_eq!(v.envs()[i].steps, 0, "reset when the step returns");
+            }
+            assert_eq!(v.episodes()[i], 4 + ended[i]);
+        }
+    }
+    assert!(ended.iter().all(|&n| n > 0), "{ended:?}");
+    // A copy put back into its episode after its actions is where it was.
+    let mut w = VecEnv::new((0..3).map(|_| Line::new(6)).collect()).unwrap();
+    w.reset_numbered(9, 10, 4);
+    let played = [1, 0, 1];
+    for &a in &played {
+        w.step(&[a, a, a]).unwrap();
+    }
+    let mut back = VecEnv::new((0..3).map(|_| Line::new(6)).collect()).unwrap();
+    back.reset_numbered(9, 10, 0);
+    for i in 0..3 {
+        back.restore_copy(i, 4, &played).unwrap();
+    }
+    assert_eq!(back.observations(), w.observations());
+    assert_eq!(back.episodes(), w.episodes());
+    w.step(&[1, 1, 1]).unwrap();
+    back.step(&[1, 1, 1]).unwrap();
+    assert_eq!(back.observations(), w.observations());
+    assert_eq!(back.rewards(), w.rewards());
+    // Replays that end the episode early, and copies that do not exist, are refused.
+    assert!(back.restore_copy(0, 4, &[1; 8]).is_err());
+    assert!(back.restore_copy(3, 4, &[]).is_err());
+    // One inspection slot per copy.
+    assert!(back
+        .step_inspect(&[1, 1, 1], &mut [0u8; 2], |e| e.pos)
+        .is_err());
+}

@@ -246,26 +246,18 @@ impl Object {
 
     /// The object of an encoding (without hidden state), or why the encoding is not one of a
     /// grid cell.
-    pub fn decode(e: [u8; 3]) -> Result<Object, String> {
-        let kind =
-            Kind::from_index(e[0]).ok_or_else(|| format!("unknown object index {}", e[0]))?;
-        let color =
-            Color::from_index(e[1]).ok_or_else(|| format!("unknown colour index {}", e[1]))?;
+    pub fn decode(e: [u8; 3]) -> Result<Object, DecodeError> {
+        let kind = Kind::from_index(e[0]).ok_or(DecodeError::Kind(e[0]))?;
+        let color = Color::from_index(e[1]).ok_or(DecodeError::Color(e[1]))?;
         Ok(match kind {
             Kind::Empty => Object::EMPTY,
-            Kind::Unseen | Kind::Agent => {
-                return Err(format!(
-                    "object index {} ({}) cannot stand in a grid cell",
-                    e[0],
-                    kind.name()
-                ))
-            }
+            Kind::Unseen | Kind::Agent => return Err(DecodeError::NotInGrid(e[0], kind.name())),
             Kind::Door => {
                 let state = match e[2] {
                     0 => DoorState::Open,
                     1 => DoorState::Closed,
                     2 => DoorState::Locked,
-                    s => return Err(format!("unknown door state {s}")),
+                    s => return Err(DecodeError::DoorState(s)),
                 };
                 Object::door(color, state)
             }
@@ -319,4 +311,21 @@ impl From<Contents> for Object {
             target: false,
         }
     }
+}
+
+/// Why three bytes are not the encoding of a grid cell's object ([`Object::decode`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// The first byte names no object kind.
+    #[error("unknown object index {0}")]
+    Kind(u8),
+    /// The second byte names no colour.
+    #[error("unknown colour index {0}")]
+    Color(u8),
+    /// A kind that only a view shows (`unseen`, `agent`).
+    #[error("object index {0} ({1}) cannot stand in a grid cell")]
+    NotInGrid(u8, &'static str),
+    /// A door's third byte is not open (0), closed (1) or locked (2).
+    #[error("unknown door state {0}")]
+    DoorState(u8),
 }

@@ -13,6 +13,7 @@ use agir_learn::higher::HigherConfig;
 use agir_learn::impala::{self, ImpalaConfig, Learner};
 use agir_learn::ppo::PpoConfig;
 use agir_learn::progress::ProgressMode;
+use agir_learn::Checkpoint;
 use serde_json::json;
 
 use crate::envs;
@@ -98,7 +99,7 @@ impl RunConfig {
             None => None,
         };
         let rest = toml::to_string(&table).map_err(|e| LabError::Preset(e.to_string()))?;
-        let parse = |a: Algorithm| -> Result<RunConfig, String> {
+        let parse = |a: Algorithm| -> Result<RunConfig, agir_learn::config::ConfigError> {
             Ok(match a {
                 Algorithm::Dqn => RunConfig::Dqn(DqnConfig::from_toml(&rest)?),
                 Algorithm::Impala => RunConfig::Impala(ImpalaConfig::from_toml(&rest)?),
@@ -272,13 +273,7 @@ pub fn train(
             ]
         }
         RunConfig::Higher(c) => {
-            let start = run_dir::prepare(
-                dir,
-                &c.to_toml().map_err(LabError::Config)?,
-                resume,
-                same,
-                "loop.json",
-            )?;
+            let start = run_dir::prepare(dir, &c.to_toml()?, resume, same, "loop.json")?;
             let opts = agir_learn::higher::RunOptions {
                 run_dir: Some(dir),
                 progress,
@@ -316,8 +311,7 @@ fn eval_higher(cfg: &HigherConfig, dir: &Path, episodes: u64) -> Result<Report, 
         ..cfg.clone()
     };
     let (train, test) =
-        agir_learn::higher::train::evaluate_saved(&cfg, dir, &mut train_env, &mut test_env)
-            .map_err(LabError::Run)?;
+        agir_learn::higher::train::evaluate_saved(&cfg, dir, &mut train_env, &mut test_env)?;
     Ok(vec![
         ("eval_episodes", episodes as f64),
         ("success_rate", train),
@@ -392,7 +386,9 @@ pub fn train_dqn(
         stop_at: None,
     };
     let run =
-        |r: Result<(dqn::TrainOutcome, DqnAgent), String>| r.map(|(o, _)| o).map_err(LabError::Run);
+        |r: Result<(dqn::TrainOutcome, DqnAgent), agir_learn::TrainError>| -> Result<_, LabError> {
+            Ok(r.map(|(o, _)| o)?)
+        };
     let out = if cfg.env.name == "text" {
         let game = envs::dqn_text_game(cfg, None)?;
         let saved = dir.join("game.json");
@@ -471,14 +467,14 @@ fn eval_dqn(cfg: &DqnConfig, dir: &Path, episodes: u64) -> Result<Report, LabErr
         let actions = env.action_space().cardinality().unwrap_or(0) as usize;
         let mut agent = DqnAgent::with_layout(cfg, actions, layout)
             .map_err(|e| LabError::Config(e.to_string()))?;
-        agent.load(dir).map_err(LabError::Run)?;
+        agent.load(dir)?;
         return dqn_episodes(cfg, &mut agent, &mut env, episodes);
     }
     let mut env = envs::dqn_grid_env(cfg)?;
     let view = env.observation_space().shape[1];
     let mut agent = DqnAgent::new(cfg, 3 * cfg.env.zones, cfg.env.frames, view)
         .map_err(|e| LabError::Config(e.to_string()))?;
-    agent.load(dir).map_err(LabError::Run)?;
+    agent.load(dir)?;
     dqn_episodes(cfg, &mut agent, &mut env, episodes)
 }
 
@@ -509,9 +505,9 @@ fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<R
     let probe = envs::grid_env(&cfg.env)?;
     let view = probe.observation_space().shape[0];
     let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
-    let mut learner = Learner::new(cfg, view, actions).map_err(LabError::Config)?;
-    agir_learn::checkpoint::verify_dir(checkpoint).map_err(LabError::RunDir)?;
-    learner.load(checkpoint).map_err(LabError::Run)?;
+    let mut learner = Learner::new(cfg, view, actions)?;
+    agir_learn::checkpoint::verify_dir(checkpoint)?;
+    learner.load_checkpoint(checkpoint)?;
     let net = learner.policy();
     let run = Sampled {
         env: &cfg.env,
@@ -527,8 +523,7 @@ fn eval_ppo(cfg: &PpoConfig, checkpoint: &Path, episodes: u64) -> Result<Report,
     let probe = envs::grid_env(&cfg.env)?;
     let view = probe.observation_space().shape[0];
     let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
-    let net =
-        agir_learn::ppo::load_policy(cfg, checkpoint, view, actions).map_err(LabError::RunDir)?;
+    let net = agir_learn::ppo::load_policy(cfg, checkpoint, view, actions)?;
     let run = Sampled {
         env: &cfg.env,
         rewardless: cfg.rewardless,
@@ -557,16 +552,14 @@ fn play_sampled<E>(
     make: impl Fn() -> Result<E, LabError>,
 ) -> Result<Vec<impala::EpisodeStats>, LabError>
 where
-    E: Env<Obs = u8, Action = u32> + agir_core::FullState,
+    E: Env<Obs = u8, Action = u32> + agir_core::FullState + Send,
 {
     let copies = episodes.min(16) as usize;
     let envs = (0..copies).map(|_| make()).collect::<Result<Vec<_>, _>>()?;
-    let mut actor = impala::Actor::new(envs, 0, 1 << 40, run.seed ^ 0xE7A1, u64::MAX);
+    let mut actor = impala::Actor::new(envs, 0, 1 << 40, run.seed ^ 0xE7A1, u64::MAX)?;
     let mut finished = Vec::new();
     while (finished.len() as u64) < episodes {
-        let (_, done) = actor
-            .unroll(net, run.version, run.unroll_length)
-            .map_err(LabError::Run)?;
+        let (_, done) = actor.unroll(net, run.version, run.unroll_length)?;
         finished.extend(done);
     }
     finished.truncate(episodes as usize);

@@ -149,7 +149,7 @@ pub fn exploration(runs: &[PathBuf], out: &Path) -> Result<Vec<String>, LabError
     let dirs = expand(runs)?;
     let records = dirs
         .iter()
-        .map(|d| Exploration::read(d).map_err(LabError::RunDir))
+        .map(|d| Exploration::read(d).map_err(LabError::from))
         .collect::<Result<Vec<_>, _>>()?;
     std::fs::create_dir_all(out).map_err(io(out))?;
     let mut maps = Vec::new();
@@ -313,7 +313,7 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<Vec<String
             .map_err(|e| LabError::Config(e.to_string()))?
             .ok_or_else(|| LabError::Config(format!("{}: no intrinsic reward", dir.display())))?;
         method
-            .load(&dir.join("checkpoint"))
+            .load_checkpoint(&dir.join("checkpoint"))
             .map_err(|e| LabError::RunDir(format!("{}: {e}", dir.display())))?;
         let actions: Vec<u32> = script.iter().map(|s| s.0).collect();
         let bonus = bonus_along(method.as_mut(), &mut fresh()?, view, &actions, seed)

@@ -24,13 +24,13 @@ pub fn grid_env(id: &str) -> Result<GridEnv, LabError> {
 /// Trains IMPALA on the config's environment: its rewardless version if `rewardless`, and
 /// with AMIGo each copy wrapped in [`AmigoEnv`], all asking one teacher for goals.
 pub fn train_impala(cfg: &ImpalaConfig, opts: RunOptions<'_>) -> Result<TrainOutcome, LabError> {
-    cfg.validate().map_err(LabError::Config)?;
+    cfg.validate()?;
     grid_env(&cfg.env)?;
     if let Some(note) = impala_rounding(cfg) {
         opts.progress.stage(&note);
     }
-    let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
-    let run = |r: Result<TrainOutcome, String>| r.map_err(LabError::Run);
+    let make_env = |_: u64| grid_env(&cfg.env);
+    let run = |r: Result<TrainOutcome, agir_learn::TrainError>| r.map_err(LabError::from);
     if let IntrinsicConfig::Amigo(a) = &cfg.intrinsic {
         // The teacher is shared by every environment (goals) and the learner (checkpoints).
         let teacher = SharedTeacher::new(a.clone(), splitmix64(cfg.seed ^ 0xA_1160))
@@ -92,19 +92,19 @@ pub fn train_ppo(
     opts: agir_learn::ppo::RunOptions<'_>,
 ) -> Result<PpoOutcome, LabError> {
     let progress = opts.progress;
-    cfg.validate().map_err(LabError::Config)?;
+    cfg.validate()?;
     grid_env(&cfg.env)?;
     let unit = format!("rollouts of {} x {}", cfg.num_envs, cfg.num_steps);
     if let Some(note) = rounding("PPO", &unit, cfg.rollout_frames(), cfg.total_frames) {
         progress.stage(&note);
     }
-    let make_env = |_: u64| grid_env(&cfg.env).map_err(|e| e.to_string());
+    let make_env = |_: u64| grid_env(&cfg.env);
     let r = if cfg.rewardless {
         agir_learn::ppo::train_on(cfg, opts, |i| make_env(i).map(GridEnv::rewardless))
     } else {
         agir_learn::ppo::train_on(cfg, opts, make_env)
     };
-    r.map_err(LabError::Run)
+    Ok(r?)
 }
 
 /// The environment of a DQN config as a registry spec (`forbidden-rooms` or `text` with their
@@ -148,9 +148,7 @@ pub fn train_dqn(
     opts: agir_learn::dqn::RunOptions<'_>,
 ) -> Result<agir_learn::dqn::TrainOutcome, LabError> {
     let (mut env, mut probe) = (dqn_grid_env(cfg)?, dqn_grid_env(cfg)?);
-    agir_learn::dqn::train_agent_on(cfg, &mut env, &mut probe, opts)
-        .map(|(o, _)| o)
-        .map_err(LabError::Run)
+    Ok(agir_learn::dqn::train_agent_on(cfg, &mut env, &mut probe, opts).map(|(o, _)| o)?)
 }
 
 /// A text game ready for DQN: the environment (token observations as the replay's bytes), the
@@ -174,7 +172,7 @@ pub fn dqn_text_game(cfg: &DqnConfig, json: Option<String>) -> Result<DqnTextGam
         None => agir_envs::registry::text_game_json(&p)?,
     };
     let game = agir_envs::registry::text_game_from_json(&p, json)?;
-    let env = TokenBytes::new(game.env).map_err(LabError::Config)?;
+    let env = TokenBytes::new(game.env)?;
     let layout = env.layout(game.vocab_len);
     Ok(DqnTextGame {
         env,
@@ -206,12 +204,17 @@ pub fn train_higher(
     cfg: &agir_learn::higher::HigherConfig,
     opts: agir_learn::higher::RunOptions<'_>,
 ) -> Result<agir_learn::higher::TrainOutcome, LabError> {
-    cfg.validate().map_err(LabError::Config)?;
+    cfg.validate()?;
     let mut env = fetch_attr_env(cfg, &cfg.train_split)?;
     let mut train_eval = fetch_attr_env(cfg, "train")?;
     let mut test_eval = fetch_attr_env(cfg, "test")?;
-    agir_learn::higher::train(cfg, &mut env, &mut train_eval, &mut test_eval, opts)
-        .map_err(LabError::Run)
+    Ok(agir_learn::higher::train(
+        cfg,
+        &mut env,
+        &mut train_eval,
+        &mut test_eval,
+        opts,
+    )?)
 }
 
 #[cfg(test)]

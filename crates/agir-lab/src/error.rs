@@ -13,6 +13,15 @@ pub enum LabError {
     /// A config value is wrong (the message names it and what it should be).
     #[error("invalid config: {0}")]
     Config(String),
+    /// A config's values were refused by its algorithm (every problem at once).
+    #[error("invalid config: {0}")]
+    Invalid(#[from] agir_learn::config::ConfigError),
+    /// Training, evaluating or restoring failed in the algorithm.
+    #[error(transparent)]
+    Train(#[from] agir_learn::TrainError),
+    /// A checkpoint or a run file could not be written or read.
+    #[error(transparent)]
+    Checkpoint(#[from] agir_learn::checkpoint::CheckpointError),
     /// The environment a config names could not be made.
     #[error(transparent)]
     Env(#[from] agir_envs::EnvError),

@@ -162,9 +162,11 @@ fn configs_say_what_is_wrong() {
     let _serial = serial();
     assert!(DqnConfig::from_toml("total_frames = 0")
         .unwrap_err()
+        .to_string()
         .contains("total_frames"));
     assert!(DqnConfig::from_toml("batch = 3")
         .unwrap_err()
+        .to_string()
         .contains("unknown field"));
     let cfg = DqnConfig::from_toml("seed = 4\n[frontier]\nweight = 3.0").unwrap();
     assert_eq!(
@@ -199,9 +201,11 @@ fn adam_with_a_schedule_and_global_clipping_trains() {
     assert_ne!(out.snapshots[0].q, out.snapshots[1].q);
     assert!(DqnConfig::from_toml("[optimizer]\nkind = \"sgd\"")
         .unwrap_err()
+        .to_string()
         .contains("unknown variant"));
     assert!(DqnConfig::from_toml("grad_clip = -1.0")
         .unwrap_err()
+        .to_string()
         .contains("grad_clip"));
 }
 
@@ -347,6 +351,7 @@ fn the_authors_schedules_copy_the_target_per_episode_and_decay_epsilon_exponenti
     assert!(
         DqnConfig::from_toml("eps_schedule = { kind = \"exponential\", rate = 0.0 }")
             .unwrap_err()
+            .to_string()
             .contains("eps_schedule.rate")
     );
 }

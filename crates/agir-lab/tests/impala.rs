@@ -196,7 +196,7 @@ fn a_batch_must_be_one_unroll_of_every_actor() {
         envs_per_actor: 3,
         ..small("MiniGrid-Empty-5x5-v0", 4_000)
     };
-    let e = cfg.validate().unwrap_err();
+    let e = cfg.validate().unwrap_err().to_string();
     assert!(
         e.contains("envs_per_actor") && e.contains("batch_size = 8"),
         "{e}"
@@ -217,6 +217,7 @@ fn a_batch_must_be_one_unroll_of_every_actor() {
     assert!(odd
         .validate()
         .unwrap_err()
+        .to_string()
         .contains("multiple of the 3 actor(s)"));
     let lag0 = ImpalaConfig {
         actors: 2,
@@ -224,7 +225,11 @@ fn a_batch_must_be_one_unroll_of_every_actor() {
         policy_lag: 0,
         ..small("MiniGrid-Empty-5x5-v0", 4_000)
     };
-    assert!(lag0.validate().unwrap_err().contains("policy_lag"));
+    assert!(lag0
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("policy_lag"));
 }
 
 #[test]

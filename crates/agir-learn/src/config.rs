@@ -19,13 +19,44 @@ pub const MAX_BATCH_TRANSITIONS: usize = 1 << 20;
 
 /// The check of a learner batch of `steps x envs` transitions (`what` names the two fields),
 /// with its overflow-free product.
-pub fn batch_fits(steps: usize, envs: usize, what: &str) -> Result<(), String> {
+pub fn batch_fits(steps: usize, envs: usize, what: &str) -> Result<(), ConfigError> {
     match steps.checked_mul(envs) {
         Some(n) if n <= MAX_BATCH_TRANSITIONS => Ok(()),
-        _ => Err(format!(
+        _ => Err(ConfigError::new(format!(
             "{what} = {steps} x {envs} transitions per learner batch is above the limit of \
              {MAX_BATCH_TRANSITIONS} (the papers': 3,200): make one of them smaller"
-        )),
+        ))),
+    }
+}
+
+/// Why a config was refused: every problem found, in the order they were checked, each saying
+/// what the value should be.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}", render(.problems))]
+pub struct ConfigError {
+    /// The problems, one sentence each.
+    pub problems: Vec<String>,
+}
+
+impl ConfigError {
+    /// A config refused for one reason.
+    pub fn new(problem: impl Into<String>) -> ConfigError {
+        ConfigError {
+            problems: vec![problem.into()],
+        }
+    }
+
+    /// A config file that is not valid TOML for the config's type (`what` names the type).
+    pub fn toml(what: &str, e: impl std::fmt::Display) -> ConfigError {
+        ConfigError::new(format!("not a valid {what} config: {e}"))
+    }
+}
+
+/// One problem as it is, several as a count and one per line.
+fn render(problems: &[String]) -> String {
+    match problems.len() {
+        1 => problems[0].clone(),
+        n => format!("{n} problems:\n  - {}", problems.join("\n  - ")),
     }
 }
 
@@ -41,12 +72,18 @@ impl Problems {
         }
     }
 
-    /// Every problem, one per line (`Ok` when there is none).
-    pub fn finish(self) -> Result<(), String> {
-        match self.0.len() {
-            0 => Ok(()),
-            1 => Err(self.0[0].clone()),
-            n => Err(format!("{n} problems:\n  - {}", self.0.join("\n  - "))),
+    /// Records the problem of a check that returned one (`batch_fits`, a part's `validate`).
+    pub fn merge(&mut self, result: Result<(), ConfigError>) {
+        if let Err(e) = result {
+            self.0.extend(e.problems);
+        }
+    }
+
+    /// Every problem at once (`Ok` when there is none).
+    pub fn finish(self) -> Result<(), ConfigError> {
+        match self.0.is_empty() {
+            true => Ok(()),
+            false => Err(ConfigError { problems: self.0 }),
         }
     }
 }
@@ -58,7 +95,9 @@ mod tests {
     #[test]
     fn a_batch_too_large_to_hold_is_refused_without_overflow() {
         assert_eq!(batch_fits(100, 32, "x"), Ok(()));
-        let e = batch_fits(100_000, 100_000, "unroll_length x batch_size").unwrap_err();
+        let e = batch_fits(100_000, 100_000, "unroll_length x batch_size")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("unroll_length x batch_size = 100000 x 100000"),
             "{e}"
@@ -72,9 +111,9 @@ mod tests {
         p.require(true, "fine");
         assert_eq!(p.clone().finish(), Ok(()));
         p.require(false, "lr must be > 0");
-        assert_eq!(p.clone().finish(), Err("lr must be > 0".into()));
+        assert_eq!(p.clone().finish(), Err(ConfigError::new("lr must be > 0")));
         p.require(false, "gamma must be in [0, 1]");
-        let e = p.finish().unwrap_err();
+        let e = p.finish().unwrap_err().to_string();
         assert!(
             e.starts_with("2 problems") && e.contains("gamma") && e.contains("lr"),
             "{e}"

@@ -8,6 +8,8 @@
 //! - [`checkpoint`]: model parameters as safetensors, written atomically.
 //! - [`config`]: what config checks share (every problem at once, size limits).
 //! - [`dqn`]: Double DQN and DQN-F (validity classifier, frontier loss).
+//! - [`error`]: [`TrainError`], the one error of every algorithm's entry points, made of the
+//!   parts' typed errors ([`config::ConfigError`], [`checkpoint::CheckpointError`], ...).
 //! - [`higher`]: HIGhER (thesis ch. 4): so far the instruction generator's language metrics.
 //! - [`impala`]: IMPALA actor-critic with V-trace, actors on threads, the RIDE/TorchBeast
 //!   MiniGrid network, intrinsic rewards plugged in.
@@ -33,6 +35,7 @@ pub use agir_core::atomic;
 pub mod checkpoint;
 pub mod config;
 pub mod dqn;
+pub mod error;
 pub mod higher;
 pub mod impala;
 pub mod intrinsic;
@@ -48,3 +51,6 @@ pub mod returns;
 pub mod rollout;
 pub mod run;
 pub mod tensorboard;
+
+pub use checkpoint::Checkpoint;
+pub use error::TrainError;

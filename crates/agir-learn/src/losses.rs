@@ -88,19 +88,20 @@ pub fn frontier_batch(q_taken_t: Tensor<1>, rejected_t: Tensor<1>, margin: f32) 
 
 /// Stops a run whose loss is no longer a number: names the loss and the frame, and says what
 /// usually causes it, instead of training on NaN for the rest of the budget.
-pub fn check_finite(losses: &[(&str, f32)], frame: u64) -> Result<(), String> {
+pub fn check_finite(losses: &[(&str, f32)], frame: u64) -> Result<(), crate::TrainError> {
     check_finite_at(losses, &format!("frame {frame}"))
 }
 
 /// [`check_finite`] for learners counted in steps or games rather than frames: `at` says where
 /// (`"step 120"`).
-pub fn check_finite_at(losses: &[(&str, f32)], at: &str) -> Result<(), String> {
+pub fn check_finite_at(losses: &[(&str, f32)], at: &str) -> Result<(), crate::TrainError> {
     match losses.iter().find(|(_, v)| !v.is_finite()) {
         None => Ok(()),
-        Some((name, v)) => Err(format!(
-            "the {name} loss became {v} at {at}: the run is stopped (its last checkpoint is \
-             intact); lower the learning rate, clip gradients (grad_clip) or check the rewards"
-        )),
+        Some((name, v)) => Err(crate::TrainError::Diverged {
+            loss: name.to_string(),
+            value: *v,
+            at: at.to_string(),
+        }),
     }
 }
 

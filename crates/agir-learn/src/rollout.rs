@@ -4,19 +4,21 @@
 //! environment with the behaviour policy's log-probabilities; and what learners do with unrolls
 //! (intrinsic scoring, action-mask biases, stacked recurrent states).
 
-use agir_core::seed::{episode_seed, splitmix64};
-use agir_core::Env;
+use agir_core::seed::splitmix64;
+use agir_core::{Env, VecEnv};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use crate::checkpoint::CheckpointError;
 use crate::intrinsic::{
     EpisodicCounts, FullState, IntrinsicLosses, IntrinsicReward, TransitionBatch,
 };
 use crate::nn::LstmState;
 use crate::nn::{cpu, to_vec};
 use crate::nn::{CoreState, PolicyNet};
+use crate::TrainError;
 
 /// T steps of one environment, as the learner consumes them. Time index `t` in `0..T` for
 /// steps, `0..=T` for observations.
@@ -122,15 +124,10 @@ pub struct ActorState {
     pub effective_uses: Vec<u64>,
 }
 
-/// A vector of environments with their recurrent states, episodic counts and random stream.
-pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
-    envs: Vec<E>,
-    /// Global index of each environment (for episode seeds).
-    ids: Vec<u64>,
-    episodes: Vec<u64>,
-    seed: u64,
-    obs_len: usize,
-    obs: Vec<u8>,
+/// A vector of environments ([`agir_core::VecEnv`], which steps, seeds and auto-resets them)
+/// with their recurrent states, episodic counts and random stream.
+pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState + Send> {
+    envs: VecEnv<E>,
     reset: Vec<bool>,
     /// The actions of each environment's current episode, to rebuild it on resume.
     since_reset: Vec<Vec<u32>>,
@@ -142,31 +139,41 @@ pub struct Actor<E: Env<Obs = u8, Action = u32> + FullState> {
     visits: std::collections::HashMap<(u32, u32), u64>,
     uses: Vec<u64>,
     effective_uses: Vec<u64>,
+    /// This step's actions and what each environment's full state said after it.
+    actions: Vec<u32>,
+    seen: Vec<Seen>,
     env_seconds: f64,
     inference_seconds: f64,
 }
 
-impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
+/// What the actor reads of an environment's full state right after a step, before an
+/// auto-reset replaces the state that ended the episode.
+#[derive(Clone, Copy, Debug, Default)]
+struct Seen {
+    key: u64,
+    goal_reached: bool,
+    task_solved: bool,
+    cell: Option<(u32, u32)>,
+}
+
+impl<E: Env<Obs = u8, Action = u32> + FullState + Send> Actor<E> {
     /// An actor over `envs`, whose global indices start at `first_id`; every environment's
     /// episodes are numbered from `first_episode` (0 for a new run; a resumed run passes its
     /// frame count, above any episode index used before). `stream` picks the action-sampling
-    /// stream (the actor's index and the run's resume count).
+    /// stream (the actor's index and the run's resume count). Refuses an empty vector or
+    /// environments of different observation sizes.
     pub fn new(
         envs: Vec<E>,
         first_id: u64,
         first_episode: u64,
         seed: u64,
         stream: u64,
-    ) -> Actor<E> {
+    ) -> Result<Actor<E>, TrainError> {
         let n = envs.len();
-        let obs_len = envs.first().map_or(0, |e| e.observation_space().len());
+        let mut envs = VecEnv::new(envs)?;
+        envs.reset_numbered(seed, first_id, first_episode);
         let mut a = Actor {
-            ids: (first_id..first_id + n as u64).collect(),
-            episodes: vec![first_episode; n],
             envs,
-            seed,
-            obs_len,
-            obs: vec![0; n * obs_len],
             reset: vec![true; n],
             since_reset: vec![Vec::new(); n],
             state: None,
@@ -177,13 +184,15 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
             visits: std::collections::HashMap::new(),
             uses: Vec::new(),
             effective_uses: Vec::new(),
+            actions: vec![0; n],
+            seen: vec![Seen::default(); n],
             env_seconds: 0.0,
             inference_seconds: 0.0,
         };
         for i in 0..n {
-            a.start_episode(i);
+            a.episode_started(i);
         }
-        a
+        Ok(a)
     }
 
     /// Environments stepped.
@@ -191,7 +200,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         self.envs.len()
     }
 
-    /// Whether the actor has no environment.
+    /// Whether the actor has no environment (never: construction requires one).
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }
@@ -210,11 +219,9 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         }
     }
 
-    fn start_episode(&mut self, i: usize) {
-        let s = episode_seed(self.seed, self.ids[i], self.episodes[i]);
-        self.episodes[i] += 1;
-        self.envs[i].reset(s, &mut self.obs[i * self.obs_len..][..self.obs_len]);
-        self.counts[i].reset(self.envs[i].state_key());
+    /// The bookkeeping of environment `i`'s new episode (the vector has reset it).
+    fn episode_started(&mut self, i: usize) {
+        self.counts[i].reset(self.envs.envs()[i].state_key());
         self.running[i] = EpisodeStats::default();
         self.reset[i] = true;
         self.since_reset[i].clear();
@@ -232,7 +239,8 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         let mut visits: Visits = self.visits.iter().map(|(&k, &v)| (k, v)).collect();
         visits.sort_unstable();
         ActorState {
-            episodes: self.episodes.clone(),
+            // The checkpoint keeps each environment's next episode index.
+            episodes: self.envs.episodes().iter().map(|e| e + 1).collect(),
             since_reset: self.since_reset.clone(),
             reset: self.reset.clone(),
             h,
@@ -246,10 +254,10 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         }
     }
 
-    /// Puts the actor back in the state `snapshot` recorded (an actor built over the same
+    /// Continues from a [`Actor::snapshot`] taken of an actor built the same way (same
     /// environments, ids and seed): each environment is reset to its episode and its actions
     /// replayed. An environment whose replay fails or differs in number is an error.
-    pub fn restore(&mut self, snapshot: &ActorState) -> Result<(), String> {
+    pub fn restore(&mut self, snapshot: &ActorState) -> Result<(), CheckpointError> {
         let n = self.envs.len();
         let lens = [
             snapshot.episodes.len(),
@@ -259,36 +267,26 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
             snapshot.running.len(),
         ];
         if lens.iter().any(|&l| l != n) {
-            return Err(format!(
+            return Err(CheckpointError::Mismatch(format!(
                 "the checkpoint's actor holds {lens:?} environments, this run has {n}: resume \
                  with the same config"
-            ));
+            )));
         }
         if snapshot.h.len() != snapshot.c.len() || !snapshot.h.len().is_multiple_of(n.max(1)) {
-            return Err("the checkpoint's recurrent states are damaged".into());
+            return Err(CheckpointError::Mismatch(
+                "the checkpoint's recurrent states are damaged".into(),
+            ));
         }
-        let len = self.obs_len;
         for i in 0..n {
-            let episode = snapshot.episodes[i]
-                .checked_sub(1)
-                .ok_or("the checkpoint's actor has an environment that never started")?;
-            let seed = episode_seed(self.seed, self.ids[i], episode);
-            let obs = &mut self.obs[i * len..][..len];
-            self.envs[i].reset(seed, obs);
-            for (k, a) in snapshot.since_reset[i].iter().enumerate() {
-                let step = self.envs[i]
-                    .step(a, obs)
-                    .map_err(|e| format!("replaying environment {i}'s episode: {e}"))?;
-                if step.done() {
-                    return Err(format!(
-                        "replaying environment {i}'s episode: it ended at step {} of {}",
-                        k + 1,
-                        snapshot.since_reset[i].len()
-                    ));
-                }
-            }
+            let episode = snapshot.episodes[i].checked_sub(1).ok_or_else(|| {
+                CheckpointError::Mismatch(
+                    "the checkpoint's actor has an environment that never started".into(),
+                )
+            })?;
+            self.envs
+                .restore_copy(i, episode, &snapshot.since_reset[i])
+                .map_err(|e| CheckpointError::Mismatch(e.to_string()))?;
         }
-        self.episodes = snapshot.episodes.clone();
         self.since_reset = snapshot.since_reset.clone();
         self.reset = snapshot.reset.clone();
         self.counts = snapshot.counts.clone();
@@ -319,9 +317,9 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         net: &PolicyNet,
         version: u64,
         t: usize,
-    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>), String> {
+    ) -> Result<(Vec<Unroll>, Vec<EpisodeStats>), TrainError> {
         let n = self.envs.len();
-        let len = self.obs_len;
+        let len = self.envs.observation_len();
         let actions_n = net.actions();
         if self.state.is_none() && net.is_recurrent() {
             self.state = net.zero_state(n, &self.device);
@@ -348,18 +346,26 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
         self.effective_uses.resize(actions_n, 0);
         for _ in 0..t {
             let clock = std::time::Instant::now();
-            let (o, next) = net.step(&self.obs, n, self.state.take(), &self.reset, &self.device);
+            let (o, next) = net.step(
+                self.envs.observations(),
+                n,
+                self.state.take(),
+                &self.reset,
+                &self.device,
+            );
             self.state = next;
             let logits = to_vec(o.logits);
             self.inference_seconds += clock.elapsed().as_secs_f64();
             let clock = std::time::Instant::now();
+            // Every environment's action, in order (one sampling stream), then one vector step.
             for i in 0..n {
                 let u = &mut out[i];
-                u.obs.extend_from_slice(&self.obs[i * len..][..len]);
+                u.obs
+                    .extend_from_slice(&self.envs.observations()[i * len..][..len]);
                 u.reset.push(self.reset[i]);
                 self.reset[i] = false;
                 let row = &logits[i * actions_n..][..actions_n];
-                let masked = self.envs[i].action_mask(&mut mask) && mask.iter().any(|&m| m);
+                let masked = self.envs.envs()[i].action_mask(&mut mask) && mask.iter().any(|&m| m);
                 let (a, logp) = if masked {
                     if u.masks.is_empty() {
                         // The first mask of this unroll: earlier steps had every action.
@@ -379,39 +385,58 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Actor<E> {
                     }
                     sample(row, &mut self.rng)
                 };
-                let step = self.envs[i]
-                    .step(&a, &mut self.obs[i * len..][..len])
-                    .map_err(|e| e.to_string())?;
-                let key = self.envs[i].state_key();
-                u.next_obs.extend_from_slice(&self.obs[i * len..][..len]);
+                self.actions[i] = a;
+                u.behaviour_log_prob.push(logp);
+            }
+            self.envs
+                .step_inspect(&self.actions, &mut self.seen, |e| Seen {
+                    key: e.state_key(),
+                    goal_reached: e.goal_reached(),
+                    task_solved: e.task_solved(),
+                    cell: e.agent_cell(),
+                })?;
+            for i in 0..n {
+                let u = &mut out[i];
+                let (a, seen) = (self.actions[i], self.seen[i]);
+                let (reward, terminated) = (self.envs.rewards()[i], self.envs.terminated()[i]);
+                let done = terminated || self.envs.truncated()[i];
+                let effective = self.envs.effective()[i];
+                // On a step that ends an episode the vector has reset the environment: the
+                // episode's last observation is the final one.
+                let next = if done {
+                    self.envs.final_observations()
+                } else {
+                    self.envs.observations()
+                };
+                u.next_obs.extend_from_slice(&next[i * len..][..len]);
                 u.actions.push(a);
                 self.since_reset[i].push(a);
-                u.behaviour_log_prob.push(logp);
-                u.rewards.push(step.reward as f32);
-                u.done.push(step.done());
-                u.effective.push(step.feedback.effective);
+                u.rewards.push(reward as f32);
+                u.done.push(done);
+                u.effective.push(effective);
                 self.uses[a as usize] += 1;
-                self.effective_uses[a as usize] += u64::from(step.feedback.effective);
-                u.next_state_key.push(key);
-                u.episodic_count.push(self.counts[i].visit(key));
-                u.goal_reached.push(self.envs[i].goal_reached());
-                if let Some(c) = self.envs[i].agent_cell() {
+                self.effective_uses[a as usize] += u64::from(effective);
+                u.next_state_key.push(seen.key);
+                u.episodic_count.push(self.counts[i].visit(seen.key));
+                u.goal_reached.push(seen.goal_reached);
+                if let Some(c) = seen.cell {
                     *self.visits.entry(c).or_insert(0) += 1;
                 }
                 let r = &mut self.running[i];
-                r.task_solved |= self.envs[i].task_solved();
-                r.episode_return += step.reward;
+                r.task_solved |= seen.task_solved;
+                r.episode_return += reward;
                 r.length += 1;
-                if step.done() {
-                    r.success = step.terminated && step.reward > 0.0;
+                if done {
+                    r.success = terminated && reward > 0.0;
                     finished.push(*r);
-                    self.start_episode(i);
+                    self.episode_started(i);
                 }
             }
             self.env_seconds += clock.elapsed().as_secs_f64();
         }
         for (i, u) in out.iter_mut().enumerate() {
-            u.obs.extend_from_slice(&self.obs[i * len..][..len]);
+            u.obs
+                .extend_from_slice(&self.envs.observations()[i * len..][..len]);
             u.reset.push(self.reset[i]);
         }
         Ok((out, finished))
@@ -462,7 +487,7 @@ pub fn score_intrinsic(
     method: &mut dyn IntrinsicReward,
     unrolls: &[Unroll],
     view: usize,
-) -> Result<(Vec<f32>, IntrinsicLosses), String> {
+) -> Result<(Vec<f32>, IntrinsicLosses), TrainError> {
     let t = unrolls.first().map_or(0, |u| u.len);
     let obs_len = view * view * 3;
     let obs: Vec<u8> = unrolls
@@ -497,8 +522,8 @@ pub fn score_intrinsic(
         goal_reached: &goal_reached,
         unrolls: unrolls.len(),
     };
-    let bonus = method.rewards(&batch).map_err(|e| e.to_string())?;
-    let losses = method.update(&batch).map_err(|e| e.to_string())?;
+    let bonus = method.rewards(&batch)?;
+    let losses = method.update(&batch)?;
     Ok((bonus, losses))
 }
 
@@ -558,7 +583,7 @@ mod tests {
             ..NetworkConfig::default()
         };
         let net = seeded(4, |d| cfg.init(7, 7, d)).valid();
-        let mut original = Actor::new(make(3), 0, 0, 11, 0);
+        let mut original = Actor::new(make(3), 0, 0, 11, 0).unwrap();
         // Long enough that some episodes end (DoorKey-5x5 times out at 250 steps).
         let (_, before) = original.unroll(&net, 0, 300).unwrap();
         assert!(!before.is_empty());
@@ -566,7 +591,7 @@ mod tests {
         let json = serde_json::to_string(&snapshot).unwrap();
         let snapshot: ActorState = serde_json::from_str(&json).unwrap();
         assert_eq!(snapshot, original.snapshot());
-        let mut restored = Actor::new(make(3), 0, 0, 11, 0);
+        let mut restored = Actor::new(make(3), 0, 0, 11, 0).unwrap();
         restored.restore(&snapshot).unwrap();
         let (a, ea) = original.unroll(&net, 1, 40).unwrap();
         let (b, eb) = restored.unroll(&net, 1, 40).unwrap();
@@ -574,10 +599,50 @@ mod tests {
         assert_eq!(ea, eb);
         assert_eq!(original.take_tally().visits, restored.take_tally().visits);
         // Another number of environments is refused, not silently mixed.
-        let mut other = Actor::new(make(2), 0, 0, 11, 0);
+        let mut other = Actor::new(make(2), 0, 0, 11, 0).unwrap();
         assert!(other
             .restore(&snapshot)
             .unwrap_err()
+            .to_string()
             .contains("same config"));
+    }
+
+    /// FNV-1a of a value's debug text: a stable digest of a trajectory.
+    fn digest(value: &impl std::fmt::Debug) -> u64 {
+        format!("{value:?}")
+            .bytes()
+            .fold(0xcbf2_9ce4_8422_2325, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+            })
+    }
+
+    #[test]
+    fn an_actors_trajectory_is_the_recorded_one() {
+        // Recorded with the actor as it stood at 31108e8: a change of the stepping, seeding,
+        // auto-reset or sampling order shows here before it moves a learning curve.
+        use crate::nn::{seeded, NetworkConfig};
+        use burn::module::Module;
+        let envs = (0..3)
+            .map(|_| agir_grid::envs::make("MiniGrid-DoorKey-5x5-v0").unwrap())
+            .collect::<Vec<_>>();
+        let cfg = NetworkConfig {
+            width: 16,
+            ..NetworkConfig::default()
+        };
+        let net = seeded(4, |d| cfg.init(7, 7, d)).valid();
+        let mut actor = Actor::new(envs, 5, 2, 11, 3).unwrap();
+        let mut played = Vec::new();
+        for version in 0..3 {
+            played.push(actor.unroll(&net, version, 120).unwrap());
+        }
+        let tally = actor.take_tally();
+        assert!(played.iter().any(|(_, done)| !done.is_empty()));
+        assert_eq!(
+            (
+                digest(&played),
+                digest(&(tally.visits, tally.uses, tally.effective))
+            ),
+            (13_069_354_579_309_710_616, 7_675_100_721_293_739_910)
+        );
     }
 }

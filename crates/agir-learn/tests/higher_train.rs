@@ -142,12 +142,16 @@ fn a_resumed_run_equals_an_uninterrupted_one() {
 
 #[test]
 fn bad_configs_are_refused_with_what_to_do() {
-    let e = HigherConfig::from_toml("method = \"noisy:x\"").unwrap_err();
+    let e = HigherConfig::from_toml("method = \"noisy:x\"")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("probability in [0, 1]"), "{e}");
     let mut cfg = small("her", 10);
     cfg.method = "oracle".into();
     let (mut env, mut a, mut b) = (room(Split::Train), room(Split::Train), room(Split::Test));
-    let e = train(&cfg, &mut env, &mut a, &mut b, RunOptions::default()).unwrap_err();
+    let e = train(&cfg, &mut env, &mut a, &mut b, RunOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("unknown method `oracle`"), "{e}");
 }
 

@@ -216,7 +216,7 @@ fn read_run(dir: &Path) -> Result<RunResult, LabError> {
         .map(|c| c.into_iter().flatten().collect())
         .unwrap_or_default();
     let policy_lag = lags.iter().sum::<f64>() / lags.len().max(1) as f64;
-    let exploration = Exploration::read(dir).map_err(LabError::RunDir)?;
+    let exploration = Exploration::read(dir)?;
     Ok(RunResult {
         policy_lag,
         frames,

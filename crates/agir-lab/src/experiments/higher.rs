@@ -113,7 +113,7 @@ pub fn from_preset(text: &str) -> Result<HigherConfig, LabError> {
         toml::from_str(text).map_err(|e| LabError::Config(e.to_string()))?;
     table.remove("algorithm");
     let text = toml::to_string(&table).map_err(|e| LabError::Config(e.to_string()))?;
-    HigherConfig::from_toml(&text).map_err(LabError::Config)
+    Ok(HigherConfig::from_toml(&text)?)
 }
 
 /// Refuses to resume a directory that holds another run (the budget and the logging cadence
@@ -181,11 +181,11 @@ impl Experiment for Higher {
             }
         }
         let _lock = crate::run_dir::DirLock::acquire(&run.dir)?;
-        let text = run.config.to_toml().map_err(LabError::Config)?;
+        let text = run.config.to_toml()?;
         let same = |saved: &str| {
             HigherConfig::from_toml(saved)
                 .map(|s| s == run.config)
-                .map_err(LabError::Config)
+                .map_err(LabError::from)
         };
         let again = run.dir.join("config.toml").exists();
         if again {

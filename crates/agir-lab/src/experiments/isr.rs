@@ -227,8 +227,7 @@ pub fn guesser_calibration(
         &speakers_of(embedded, &train),
         &speakers_of(embedded, &validation),
         &IsrScale::Paper.guesser(seed),
-    )
-    .map_err(LabError::Run)?;
+    )?;
     let test_s = speakers_of(embedded, &test);
     let cells = CALIBRATION_CELLS
         .iter()
@@ -267,7 +266,6 @@ pub fn run_seed(
     scale: IsrScale,
     seed: u64,
 ) -> Result<SeedResult, LabError> {
-    let run = |e: String| LabError::Run(e);
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x0069_7372);
     let (train, validation, test) = split_speakers(embedded, &mut rng)?;
     let (train_s, val_s, test_s) = (
@@ -282,8 +280,7 @@ pub fn run_seed(
         &train_s,
         &val_s,
         &scale.guesser(seed),
-    )
-    .map_err(run)?;
+    )?;
     eprintln!(
         "[isr] seed {seed}: guesser trained, best validation accuracy {:.3} at step {}",
         guesser.curve.iter().map(|c| c.1).fold(0.0, f64::max),
@@ -316,8 +313,7 @@ pub fn run_seed(
             );
             Ok(trained)
         })
-        .collect::<Result<_, String>>()
-        .map_err(run)?;
+        .collect::<Result<_, agir_learn::TrainError>>()?;
     for (trained, turns) in enquirers.into_iter().zip(1..=4) {
         let sampler = GameSampler {
             guests: 5,

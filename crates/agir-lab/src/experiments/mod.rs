@@ -123,7 +123,7 @@ pub fn run<X: Experiment>(exp: &X, jobs: usize) -> Result<Vec<String>, LabError>
 pub fn check_same_run<C: PartialEq>(
     dir: &std::path::Path,
     cfg: &C,
-    parse: impl Fn(&str) -> Result<C, String>,
+    parse: impl Fn(&str) -> Result<C, agir_learn::config::ConfigError>,
     budget_free: impl Fn(&C) -> C,
 ) -> Result<(), LabError> {
     let path = dir.join("config.toml");

@@ -11,6 +11,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::config::{DqnConfig, FrontierVariant};
 use super::network::{ObsLayout, QNetwork};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::losses::{bce_with_logits, frontier, frontier_batch, huber};
 use crate::nn::{cpu, to_vec};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
@@ -204,7 +205,7 @@ impl DqnAgent {
     }
 
     /// Saves the Q-network (and the classifier, beside it as `classifier.safetensors`).
-    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
+    pub fn save(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
         crate::checkpoint::save_module(&self.q.valid(), &dir.join("q.safetensors"))?;
         if let Some((c, _)) = &self.classifier {
             crate::checkpoint::save_module(&c.valid(), &dir.join("classifier.safetensors"))?;
@@ -213,7 +214,7 @@ impl DqnAgent {
     }
 
     /// Loads networks saved by [`DqnAgent::save`].
-    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
+    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
         let mut q = self.q.valid();
         crate::checkpoint::load_module(&mut q, &dir.join("q.safetensors"))?;
         self.q = q.to_device(&self.train_device);
@@ -223,69 +224,6 @@ impl DqnAgent {
             crate::checkpoint::load_module(&mut inner, &dir.join("classifier.safetensors"))?;
             *c = inner.to_device(&self.train_device);
         }
-        Ok(())
-    }
-
-    /// Saves everything training needs to continue exactly: networks (safetensors), optimiser
-    /// states, the replay buffer and the random stream. Writes into `dir` (created).
-    pub fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        // The exported model (safetensors), and the training modules as burnpack records, which
-        // keep the parameter ids the optimiser states are keyed by.
-        self.save(dir)?;
-        let record = |m: QNetwork, name: &str| {
-            m.save_file(dir.join(name))
-                .map_err(|e| format!("cannot save {name}: {e:?}"))
-        };
-        record(self.q.clone(), "q.bpk")?;
-        record(self.target.clone(), "target.bpk")?;
-        if let Some((c, _)) = &self.classifier {
-            record(c.clone(), "classifier.bpk")?;
-        }
-        self.q_optim
-            .save(dir.join("q_optim.bin"))
-            .map_err(|e| format!("cannot save the optimiser: {e:?}"))?;
-        if let Some((_, o)) = &self.classifier {
-            o.save(dir.join("classifier_optim.bin"))
-                .map_err(|e| format!("cannot save the classifier optimiser: {e:?}"))?;
-        }
-        crate::checkpoint::write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
-        let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
-        crate::atomic::write_atomic_at(dir.join("agent.json"), state.to_string().as_bytes())
-    }
-
-    /// Restores a checkpoint written by [`DqnAgent::save_checkpoint`] into an agent built with the
-    /// same config.
-    pub fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), String> {
-        let restore = |m: QNetwork, name: &str| {
-            m.try_load_file(dir.join(name))
-                .map_err(|e| format!("cannot load {name}: {e:?}"))
-        };
-        self.q = restore(self.q.clone(), "q.bpk")?;
-        self.target = restore(self.target.clone(), "target.bpk")?;
-        if let Some((c, _)) = self.classifier.as_mut() {
-            *c = restore(c.clone(), "classifier.bpk")?;
-        }
-        let q_optim = std::mem::replace(&mut self.q_optim, q_optimizer(&self.cfg));
-        self.q_optim = q_optim
-            .load(dir.join("q_optim.bin"))
-            .map_err(|e| format!("cannot load the optimiser: {e:?}"))?;
-        if let Some((_, o)) = self.classifier.as_mut() {
-            let old = std::mem::replace(o, classifier_optimizer(&self.cfg));
-            *o = old
-                .load(dir.join("classifier_optim.bin"))
-                .map_err(|e| format!("cannot load the classifier optimiser: {e:?}"))?;
-        }
-        self.buffer = crate::checkpoint::read_json_gz(&dir.join("replay.json.gz"))?;
-        let path = dir.join("agent.json");
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let state: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
-        self.grad_steps = state["grad_steps"]
-            .as_u64()
-            .ok_or("agent.json: no grad_steps")?;
-        self.rng = serde_json::from_value(state["rng"].clone()).map_err(|e| e.to_string())?;
         Ok(())
     }
 
@@ -510,5 +448,50 @@ pub fn play_episode<E: Env<Obs = u8, Action = u32>>(
             stats.success = st.terminated && st.reward > 0.0;
             return Ok(stats);
         }
+    }
+}
+
+/// The counters and random stream of a DQN agent (`agent.json` of its checkpoint; HIGhER's
+/// agent writes the same).
+#[derive(serde::Serialize, serde::Deserialize)]
+pub(crate) struct AgentState {
+    /// Gradient steps taken.
+    pub(crate) grad_steps: u64,
+    /// The agent's random stream (exploration, sampling).
+    pub(crate) rng: Xoshiro256PlusPlus,
+}
+
+/// Everything training needs to continue exactly: the exported model (safetensors), the
+/// training networks and optimiser states, the replay buffer and the random stream.
+impl Checkpoint for DqnAgent {
+    fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
+        use crate::checkpoint::{save_record, save_trained, write_json, write_json_gz};
+        std::fs::create_dir_all(dir).map_err(|e| CheckpointError::io("create", dir, e))?;
+        self.save(dir)?;
+        save_trained(&self.q, &self.q_optim, dir, "q")?;
+        save_record(&self.target, dir, "target")?;
+        if let Some((c, o)) = &self.classifier {
+            save_trained(c, o, dir, "classifier")?;
+        }
+        write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
+        let state = AgentState {
+            grad_steps: self.grad_steps,
+            rng: self.rng.clone(),
+        };
+        write_json(&dir.join("agent.json"), &state)
+    }
+
+    fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
+        use crate::checkpoint::{load_record, load_trained, read_json, read_json_gz};
+        load_trained(&mut self.q, &mut self.q_optim, dir, "q")?;
+        self.target = load_record(self.target.clone(), dir, "target")?;
+        if let Some((c, o)) = self.classifier.as_mut() {
+            load_trained(c, o, dir, "classifier")?;
+        }
+        self.buffer = read_json_gz(&dir.join("replay.json.gz"))?;
+        let state: AgentState = read_json(&dir.join("agent.json"))?;
+        self.grad_steps = state.grad_steps;
+        self.rng = state.rng;
+        Ok(())
     }
 }

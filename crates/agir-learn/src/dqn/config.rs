@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::optim::{ClipMode, LrSchedule, OptimizerConfig};
 
 /// How epsilon falls from `eps_start` to `eps_end` over `eps_decay_frames`.
@@ -261,8 +262,8 @@ impl Default for DqnConfig {
 
 impl DqnConfig {
     /// Parses a TOML config, filling unspecified fields with defaults.
-    pub fn from_toml(text: &str) -> Result<DqnConfig, String> {
-        let cfg: DqnConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<DqnConfig, ConfigError> {
+        let cfg: DqnConfig = toml::from_str(text).map_err(|e| ConfigError::toml("DQN", e))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -273,9 +274,9 @@ impl DqnConfig {
     }
 
     /// Checks the values and reports every problem at once (one per line).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let mut problems = crate::config::Problems::default();
-        let mut check = |ok: bool, msg: &str| -> Result<(), String> {
+        let mut check = |ok: bool, msg: &str| -> Result<(), ConfigError> {
             problems.require(ok, msg);
             Ok(())
         };
@@ -308,10 +309,10 @@ impl DqnConfig {
         check((0.0..=1.0).contains(&self.gamma), "gamma must be in [0, 1]")?;
         check(self.lr > 0.0, "lr must be > 0")?;
         if let Err(e) = self.optimizer.validate("optimizer") {
-            check(false, &e)?;
+            check(false, &e.to_string())?;
         }
         if let Err(e) = self.lr_schedule.validate() {
-            check(false, &e)?;
+            check(false, &e.to_string())?;
         }
         check(self.grad_clip >= 0.0, "grad_clip must be >= 0")?;
         check(

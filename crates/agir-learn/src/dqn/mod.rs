@@ -1,7 +1,7 @@
 //! DQN and DQN-F (thesis ch. 2.3-2.6): Double DQN with a target network and epsilon-greedy
 //! exploration; DQN-F adds a validity classifier and the frontier loss.
 
-mod agent;
+pub(crate) mod agent;
 mod config;
 mod network;
 mod token_bytes;

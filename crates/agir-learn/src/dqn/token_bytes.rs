@@ -16,13 +16,13 @@ pub struct TokenBytes<E> {
 
 impl<E: Env<Obs = u32>> TokenBytes<E> {
     /// Wraps `env`; its observations must be `[fields, tokens]` u32 ids.
-    pub fn new(env: E) -> Result<TokenBytes<E>, String> {
+    pub fn new(env: E) -> Result<TokenBytes<E>, crate::TrainError> {
         let space = env.observation_space();
         if space.shape.len() != 2 || space.dtype != DType::U32 {
-            return Err(format!(
+            return Err(crate::TrainError::Env(format!(
                 "TokenBytes needs [fields, tokens] u32 token ids, got {:?} {}",
                 space.shape, space.dtype
-            ));
+            )));
         }
         Ok(TokenBytes {
             ids: vec![0; space.len()],

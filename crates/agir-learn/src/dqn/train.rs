@@ -12,8 +12,10 @@ use serde::{Deserialize, Serialize};
 use super::agent::{play_episode, DqnAgent, EpisodeStats, LearnStats};
 use super::config::DqnConfig;
 use super::network::ObsLayout;
+use crate::checkpoint::Checkpoint;
 use crate::metrics::MetricsWriter;
 use crate::progress::{Progress, ProgressMode};
+use crate::TrainError;
 
 /// The metric columns of a DQN run, in file order.
 pub const COLUMNS: [&str; 11] = [
@@ -120,7 +122,7 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
     probe_env: &mut E,
     run_dir: Option<&Path>,
     progress: ProgressMode,
-) -> Result<TrainOutcome, String> {
+) -> Result<TrainOutcome, TrainError> {
     let opts = RunOptions {
         run_dir,
         progress,
@@ -135,17 +137,17 @@ pub fn train_agent_on<E: Env<Obs = u8, Action = u32>>(
     env: &mut E,
     probe_env: &mut E,
     opts: RunOptions<'_>,
-) -> Result<(TrainOutcome, DqnAgent), String> {
+) -> Result<(TrainOutcome, DqnAgent), TrainError> {
     let layout = match env.observation_space().shape.as_slice() {
         [k, v, w, 3] if v == w => ObsLayout::Grid {
             frames: *k,
             view: *v,
         },
         s => {
-            return Err(format!(
+            return Err(TrainError::Env(format!(
                 "DQN needs [frames, V, V, 3] grid observations, got {s:?}; for other \
                  observations call train_layout_on with their layout"
-            ))
+            )))
         }
     };
     train_layout_on(cfg, env, probe_env, layout, opts)
@@ -158,38 +160,37 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
     probe_env: &mut E,
     layout: ObsLayout,
     opts: RunOptions<'_>,
-) -> Result<(TrainOutcome, DqnAgent), String> {
+) -> Result<(TrainOutcome, DqnAgent), TrainError> {
     let (run_dir, progress) = (opts.run_dir, opts.progress);
     cfg.validate()?;
     let space = env.observation_space();
     if space.len() != layout.frames() * layout.frame_len() {
-        return Err(format!(
+        return Err(TrainError::Env(format!(
             "observations of {} bytes do not match the layout {layout:?}",
             space.len()
-        ));
+        )));
     }
     let actions = match env.action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
-        s => return Err(format!("DQN needs a discrete action space, got {s}")),
+        s => {
+            return Err(TrainError::Env(format!(
+                "DQN needs a discrete action space, got {s}"
+            )))
+        }
     };
-    let mut agent = DqnAgent::with_layout(cfg, actions, layout).map_err(|e| e.to_string())?;
+    let mut agent = DqnAgent::with_layout(cfg, actions, layout)?;
     let checkpoint_dir = run_dir.map(|d| d.join("checkpoint"));
     let resumed: Option<LoopState> = match (&checkpoint_dir, opts.resume) {
         (Some(c), true) if c.join("loop.json").exists() => {
             crate::checkpoint::verify_dir(c)?;
             agent.load_checkpoint(c)?;
-            let path = c.join("loop.json");
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            Some(serde_json::from_str(&text).map_err(|e| format!("corrupt checkpoint: {e}"))?)
+            Some(crate::checkpoint::read_json(&c.join("loop.json"))?)
         }
         _ => None,
     };
     let mut metrics = match (run_dir, &resumed) {
-        (Some(d), Some(st)) => {
-            Some(MetricsWriter::resume(d, &COLUMNS, st.frame).map_err(|e| e.to_string())?)
-        }
-        (Some(d), None) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        (Some(d), Some(st)) => Some(MetricsWriter::resume(d, &COLUMNS, st.frame)?),
+        (Some(d), None) => Some(MetricsWriter::create(d, &COLUMNS)?),
         _ => None,
     };
     let label = if cfg.frontier.is_some() {
@@ -229,10 +230,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
     let mut last_losses = state.last_losses;
     env.reset(episode_seed(cfg.seed, 0, episode), &mut obs);
     if first_frame == 1 {
-        agent
-            .buffer
-            .start_episode(agent.newest_frame(&obs))
-            .map_err(|e| e.to_string())?;
+        agent.buffer.start_episode(agent.newest_frame(&obs))?;
     }
     let mut current = EpisodeStats::default();
     let mut next_checkpoint = match cfg.checkpoint_every {
@@ -249,22 +247,19 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
         }
         let eps = cfg.epsilon(frame - 1);
         let a = agent.act(&obs, eps);
-        let st = env.step(&a, &mut obs).map_err(|e| e.to_string())?;
+        let st = env.step(&a, &mut obs)?;
         current.episode_return += st.reward;
         current.length += 1;
         current.forbidden += u64::from(st.feedback.rejected);
         // The feedback is stored with every transition; only DQN-F's learner reads it.
-        agent
-            .buffer
-            .push(
-                a,
-                st.reward as f32,
-                st.terminated,
-                st.truncated,
-                st.feedback.rejected,
-                agent.newest_frame(&obs),
-            )
-            .map_err(|e| e.to_string())?;
+        agent.buffer.push(
+            a,
+            st.reward as f32,
+            st.terminated,
+            st.truncated,
+            st.feedback.rejected,
+            agent.newest_frame(&obs),
+        )?;
         if st.done() {
             current.success = st.terminated && st.reward > 0.0;
             if recent.len() == WINDOW {
@@ -278,10 +273,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
                 agent.update_target();
             }
             env.reset(episode_seed(cfg.seed, 0, episode), &mut obs);
-            agent
-                .buffer
-                .start_episode(agent.newest_frame(&obs))
-                .map_err(|e| e.to_string())?;
+            agent.buffer.start_episode(agent.newest_frame(&obs))?;
             // Checkpoints are taken between episodes, where the environment's state is its
             // episode seed, so that a resumed run continues the same trajectory.
             if frame >= next_checkpoint {
@@ -349,8 +341,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
                         f.then_some(f64::from(last_losses.classifier)),
                     )
                     .set("losses/q_mean", f64::from(last_losses.q_mean))
-                    .write()
-                    .map_err(|e| e.to_string())?;
+                    .write()?;
             }
         }
     }
@@ -377,7 +368,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
     for e in 0..cfg.eval_episodes {
         let seed = episode_seed(cfg.seed ^ 0xE7A1, 1, e);
         out.eval
-            .push(play_episode(&mut agent, env, seed, 0.0, &mut obs).map_err(|e| e.to_string())?);
+            .push(play_episode(&mut agent, env, seed, 0.0, &mut obs)?);
     }
     if cfg.eval_episodes > 0 {
         opts.progress.stage(&format!(
@@ -391,6 +382,8 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
 }
 
 /// Writes a checkpoint atomically (see [`crate::checkpoint::write_dir_atomic`]).
-fn write_checkpoint(agent: &DqnAgent, st: &LoopState, dir: &Path) -> Result<(), String> {
-    crate::checkpoint::write_dir_atomic(dir, st, |tmp| agent.save_checkpoint(tmp))
+fn write_checkpoint(agent: &DqnAgent, st: &LoopState, dir: &Path) -> Result<(), TrainError> {
+    Ok(crate::checkpoint::write_dir_atomic(dir, st, |tmp| {
+        agent.save_checkpoint(tmp)
+    })?)
 }

@@ -15,10 +15,13 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::config::HigherConfig;
 use super::network::{GoalNet, GoalNetConfig};
+use crate::checkpoint::{Checkpoint, CheckpointError};
+use crate::dqn::agent::AgentState;
 use crate::dqn::{argmax, LearnStats, Memory};
 use crate::losses::huber;
 use crate::nn::{cpu, to_vec};
 use crate::replay::{Batch, NStep, PrioritizedReplay, ReplayBuffer, ReplayConfig};
+use crate::TrainError;
 
 /// Where an observation's image and instruction lie (from the space's `image [V, V, C]` and
 /// `mission [L]` parts).
@@ -48,15 +51,21 @@ impl GoalLayout {
         space: &agir_core::ObservationSpace,
         frames: usize,
         pad: u8,
-    ) -> Result<GoalLayout, String> {
+    ) -> Result<GoalLayout, TrainError> {
         let image = space
             .part("image")
             .filter(|p| p.shape.len() == 3 && p.shape[0] == p.shape[1])
-            .ok_or("HIGhER needs an observation part `image` of shape [V, V, C]")?;
+            .ok_or_else(|| {
+                TrainError::env("HIGhER needs an observation part `image` of shape [V, V, C]")
+            })?;
         let mission = space
             .part("mission")
             .filter(|p| p.shape.len() == 1 && p.shape[0] > 0)
-            .ok_or("HIGhER needs an observation part `mission` of shape [L] (token ids)")?;
+            .ok_or_else(|| {
+                TrainError::env(
+                    "HIGhER needs an observation part `mission` of shape [L] (token ids)",
+                )
+            })?;
         Ok(GoalLayout {
             frames,
             view: image.shape[0],
@@ -157,7 +166,7 @@ impl GoalDqn {
         actions: usize,
         vocab: usize,
         layout: GoalLayout,
-    ) -> Result<GoalDqn, String> {
+    ) -> Result<GoalDqn, TrainError> {
         cfg.validate()?;
         let net = GoalNetConfig {
             channels: layout.frames * layout.channels,
@@ -171,10 +180,10 @@ impl GoalDqn {
             actions,
         };
         if layout.view < 7 {
-            return Err(format!(
+            return Err(TrainError::Env(format!(
                 "HIGhER's encoder needs views of at least 7 x 7, got {}",
                 layout.view
-            ));
+            )));
         }
         let q = crate::nn::seeded(cfg.seed, |d| crate::nn::materialised(net.init(d)));
         let target = q.valid();
@@ -188,10 +197,8 @@ impl GoalDqn {
             },
         };
         let buffer = match cfg.prioritized {
-            Some(p) => {
-                Memory::Prioritized(PrioritizedReplay::new(replay, p).map_err(|e| e.to_string())?)
-            }
-            None => Memory::Uniform(ReplayBuffer::new(replay).map_err(|e| e.to_string())?),
+            Some(p) => Memory::Prioritized(PrioritizedReplay::new(replay, p)?),
+            None => Memory::Uniform(ReplayBuffer::new(replay)?),
         };
         Ok(GoalDqn {
             cfg: cfg.clone(),
@@ -244,15 +251,14 @@ impl GoalDqn {
     }
 
     /// One learner step on a sampled batch; `None` until the buffer holds a batch.
-    pub fn learn(&mut self) -> Result<Option<LearnStats>, String> {
+    pub fn learn(&mut self) -> Result<Option<LearnStats>, TrainError> {
         let b = self.cfg.batch_size;
         if self.buffer.transitions() < b {
             return Ok(None);
         }
         self.buffer
             .replay()
-            .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)
-            .map_err(|e| e.to_string())?;
+            .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)?;
         let layout = self.layout;
         let d = &self.train_device;
         let (v, t, l) = layout.inputs(&self.batch.obs, b, d);
@@ -293,8 +299,7 @@ impl GoalDqn {
             let errors = to_vec(delta.clone().detach());
             self.buffer
                 .replay_mut()
-                .update_priorities(&self.batch.indices, &errors)
-                .map_err(|e| e.to_string())?;
+                .update_priorities(&self.batch.indices, &errors)?;
         }
         let loss = (huber(delta, self.cfg.huber_delta) * weights).mean();
         let stats = LearnStats {
@@ -309,61 +314,46 @@ impl GoalDqn {
     }
 
     /// Saves the Q-network as `q.safetensors` in `dir` (the exported model).
-    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
+    pub fn save(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
         crate::checkpoint::save_module(&self.q.valid(), &dir.join("q.safetensors"))
     }
 
     /// Loads a network saved by [`GoalDqn::save`] (online and target).
-    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
+    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
         let mut q = self.q.valid();
         crate::checkpoint::load_module(&mut q, &dir.join("q.safetensors"))?;
         self.q = q.to_device(&self.train_device);
         self.target = self.q.valid();
         Ok(())
     }
+}
 
-    /// Saves everything training needs to continue exactly into `dir` (created): networks,
-    /// optimiser state, replay and the random stream.
-    pub fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        crate::checkpoint::save_module(&self.q.valid(), &dir.join("q.safetensors"))?;
-        for (m, name) in [(&self.q, "q.bpk"), (&self.target, "target.bpk")] {
-            m.clone()
-                .save_file(dir.join(name))
-                .map_err(|e| format!("cannot save {}: {e:?}", dir.join(name).display()))?;
-        }
-        self.optim
-            .save(dir.join("q_optim.bin"))
-            .map_err(|e| format!("cannot save the optimiser in {}: {e:?}", dir.display()))?;
-        crate::checkpoint::write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
-        let state = serde_json::json!({"grad_steps": self.grad_steps, "rng": self.rng});
-        crate::atomic::write_atomic_at(dir.join("agent.json"), state.to_string().as_bytes())
+/// Everything training needs to continue exactly: the exported model, the training networks
+/// and optimiser state, the replay and the random stream (the files of [`crate::dqn::DqnAgent`]'s
+/// checkpoint without a classifier).
+impl Checkpoint for GoalDqn {
+    fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
+        use crate::checkpoint::{save_record, save_trained, write_json, write_json_gz};
+        std::fs::create_dir_all(dir).map_err(|e| CheckpointError::io("create", dir, e))?;
+        self.save(dir)?;
+        save_trained(&self.q, &self.optim, dir, "q")?;
+        save_record(&self.target, dir, "target")?;
+        write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
+        let state = AgentState {
+            grad_steps: self.grad_steps,
+            rng: self.rng.clone(),
+        };
+        write_json(&dir.join("agent.json"), &state)
     }
 
-    /// Restores a checkpoint of [`GoalDqn::save_checkpoint`] into an agent of the same config.
-    pub fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), String> {
-        let restore = |m: GoalNet, name: &str| {
-            m.try_load_file(dir.join(name))
-                .map_err(|e| format!("cannot load {}: {e:?}", dir.join(name).display()))
-        };
-        self.q = restore(self.q.clone(), "q.bpk")?;
-        self.target = restore(self.target.clone(), "target.bpk")?;
-        let old = std::mem::replace(&mut self.optim, optimizer(&self.cfg));
-        self.optim = old
-            .load(dir.join("q_optim.bin"))
-            .map_err(|e| format!("cannot load the optimiser in {}: {e:?}", dir.display()))?;
-        self.buffer = crate::checkpoint::read_json_gz(&dir.join("replay.json.gz"))?;
-        let path = dir.join("agent.json");
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let state: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| format!("corrupt {}: {e}", path.display()))?;
-        self.grad_steps = state["grad_steps"]
-            .as_u64()
-            .ok_or_else(|| format!("{}: no grad_steps", path.display()))?;
-        self.rng = serde_json::from_value(state["rng"].clone())
-            .map_err(|e| format!("corrupt {}: {e}", path.display()))?;
+    fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
+        use crate::checkpoint::{load_record, load_trained, read_json, read_json_gz};
+        load_trained(&mut self.q, &mut self.optim, dir, "q")?;
+        self.target = load_record(self.target.clone(), dir, "target")?;
+        self.buffer = read_json_gz(&dir.join("replay.json.gz"))?;
+        let state: AgentState = read_json(&dir.join("agent.json"))?;
+        self.grad_steps = state.grad_steps;
+        self.rng = state.rng;
         Ok(())
     }
 }

@@ -13,6 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::relabel::Method;
+use crate::config::ConfigError;
 use crate::replay::PriorityConfig;
 
 /// When the instruction generator is trained and when its sentences are used (thesis
@@ -179,30 +180,32 @@ pub const MAX_FRAMES: u64 = 1_000_000_000;
 
 impl HigherConfig {
     /// Reads a config from TOML (unknown keys are errors) and validates it.
-    pub fn from_toml(text: &str) -> Result<HigherConfig, String> {
-        let cfg: HigherConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<HigherConfig, ConfigError> {
+        let cfg: HigherConfig = toml::from_str(text).map_err(|e| ConfigError::toml("HIGhER", e))?;
         cfg.validate()?;
         Ok(cfg)
     }
 
     /// The config as TOML.
-    pub fn to_toml(&self) -> Result<String, String> {
-        toml::to_string(self).map_err(|e| e.to_string())
+    pub fn to_toml(&self) -> Result<String, ConfigError> {
+        toml::to_string(self).map_err(|e| ConfigError::new(e.to_string()))
     }
 
     /// The relabelling method.
-    pub fn method(&self) -> Result<Method, String> {
-        self.method.parse::<Method>().map_err(|e| e.to_string())
+    pub fn method(&self) -> Result<Method, ConfigError> {
+        self.method
+            .parse::<Method>()
+            .map_err(|e| ConfigError::new(e.to_string()))
     }
 
     /// The fusion of visual and instruction codes.
-    pub fn fusion(&self) -> Result<super::network::Fusion, String> {
+    pub fn fusion(&self) -> Result<super::network::Fusion, ConfigError> {
         match self.fusion.as_str() {
             "concat" => Ok(super::network::Fusion::Concat),
             "gated_attention" => Ok(super::network::Fusion::GatedAttention),
-            other => Err(format!(
+            other => Err(ConfigError::new(format!(
                 "fusion: unknown `{other}` (concat, the thesis', or gated_attention, the later code's)"
-            )),
+            ))),
         }
     }
 
@@ -215,11 +218,16 @@ impl HigherConfig {
         self.eps_start + f * (self.eps_end - self.eps_start)
     }
 
-    /// Checks every value, saying which is wrong and what it may be.
-    pub fn validate(&self) -> Result<(), String> {
-        self.method()?;
-        self.fusion()?;
-        let check = |ok: bool, m: &str| if ok { Ok(()) } else { Err(m.to_string()) };
+    /// Checks every value and reports every problem at once, each saying which value is wrong
+    /// and what it may be.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let mut problems = crate::config::Problems::default();
+        problems.merge(self.method().map(|_| ()));
+        problems.merge(self.fusion().map(|_| ()));
+        let mut check = |ok: bool, m: &str| -> Result<(), ConfigError> {
+            problems.require(ok, m);
+            Ok(())
+        };
         check(
             ["train", "test", "all"].contains(&self.train_split.as_str()),
             "train_split must be train, test or all",
@@ -288,7 +296,9 @@ impl HigherConfig {
             "learning_starts must be at least 1",
         )?;
         if let Some(p) = &self.prioritized {
-            p.validate().map_err(|e| format!("prioritized: {e}"))?;
+            if let Err(e) = p.validate() {
+                check(false, &format!("prioritized: {e}"))?;
+            }
         }
         check(
             (1..=4096).contains(&self.head_hidden),
@@ -320,7 +330,7 @@ impl HigherConfig {
             g.steps_per_round <= 1_000_000,
             "generator.steps_per_round must be at most 1e6",
         )?;
-        Ok(())
+        problems.finish()
     }
 }
 
@@ -340,15 +350,25 @@ mod tests {
 
     #[test]
     fn bad_values_say_what_is_wrong() {
-        let e = HigherConfig::from_toml("method = \"hindsight\"").unwrap_err();
+        let e = HigherConfig::from_toml("method = \"hindsight\"")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown method `hindsight`"), "{e}");
-        let e = HigherConfig::from_toml("method = \"noisy:2\"").unwrap_err();
+        let e = HigherConfig::from_toml("method = \"noisy:2\"")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("probability in [0, 1]"), "{e}");
-        let e = HigherConfig::from_toml("fusion = \"sum\"").unwrap_err();
+        let e = HigherConfig::from_toml("fusion = \"sum\"")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("gated_attention"), "{e}");
-        let e = HigherConfig::from_toml("batch_sise = 3").unwrap_err();
+        let e = HigherConfig::from_toml("batch_sise = 3")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("batch_sise"), "{e}");
-        let e = HigherConfig::from_toml("[generator]\nretrain_at = [5, 3]").unwrap_err();
+        let e = HigherConfig::from_toml("[generator]\nretrain_at = [5, 3]")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("increasing"), "{e}");
     }
 }

@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize};
 use super::agent::GoalLayout;
 use super::config::{GeneratorSchedule, HigherConfig};
 use super::generator::{views_tensor, GeneratorConfig, InstructionGenerator};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::optim::{ClipMode, OptimizerConfig, OptimizerKind};
+use crate::TrainError;
 
 /// A positive pair: the view where the instructed object was picked, the instruction's
 /// tokens, and the tokens of the goal's four attribute words (for the accuracy).
@@ -63,7 +65,7 @@ impl LearntGenerator {
         layout: GoalLayout,
         vocab: usize,
         special: [u8; 3],
-    ) -> Result<LearntGenerator, String> {
+    ) -> Result<LearntGenerator, TrainError> {
         let g = GeneratorConfig {
             channels: layout.channels,
             view: layout.view,
@@ -75,8 +77,7 @@ impl LearntGenerator {
             ..GeneratorConfig::default()
         };
         let seed = cfg.seed ^ 0x6E0E_7A70;
-        let net = crate::nn::seeded(seed, |d| g.init(d).map(crate::nn::materialised))
-            .map_err(|e| e.to_string())?;
+        let net = crate::nn::seeded(seed, |d| g.init(d).map(crate::nn::materialised))?;
         Ok(LearntGenerator {
             schedule: cfg.generator.clone(),
             cfg: g,
@@ -112,7 +113,7 @@ impl LearntGenerator {
         sentence: &[u8],
         _goal: agir_core::Attributes,
         words: [u8; 4],
-    ) -> Result<(), String> {
+    ) -> Result<(), TrainError> {
         self.state.pairs.push(PositivePair {
             view: view.to_vec(),
             sentence: sentence.to_vec(),
@@ -137,7 +138,7 @@ impl LearntGenerator {
     }
 
     /// Trains a round when the dataset has reached the next size of the schedule.
-    pub fn maybe_retrain(&mut self, _frame: u64) -> Result<(), String> {
+    pub fn maybe_retrain(&mut self, _frame: u64) -> Result<(), TrainError> {
         while self
             .size_of_round(self.state.rounds)
             .is_some_and(|n| self.pairs() >= n)
@@ -149,7 +150,7 @@ impl LearntGenerator {
 
     /// One round: `steps_per_round` Adam steps on D_train (the first pairs), then the accuracy
     /// on D_val (the last `val_share`).
-    fn round(&mut self) -> Result<(), String> {
+    fn round(&mut self) -> Result<(), TrainError> {
         let n = self.pairs();
         let n_val = ((n as f64 * self.schedule.val_share).round() as usize).min(n - 1);
         let n_train = n - n_val;
@@ -206,30 +207,18 @@ impl LearntGenerator {
         ));
         sentence(&words[0], &self.cfg, len)
     }
+}
 
-    /// Saves the weights, the optimiser and the pairs into `dir`.
-    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
-        self.net
-            .clone()
-            .save_file(dir.join("generator.bpk"))
-            .map_err(|e| format!("cannot save the generator in {}: {e:?}", dir.display()))?;
-        self.optim
-            .save(dir.join("generator_optim.bin"))
-            .map_err(|e| format!("cannot save the generator's optimiser: {e:?}"))?;
+/// The generator's weights, optimiser and pairs (`generator.bpk`, `generator_optim.bin`,
+/// `generator.json.gz`).
+impl Checkpoint for LearntGenerator {
+    fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
+        crate::checkpoint::save_trained(&self.net, &self.optim, dir, "generator")?;
         crate::checkpoint::write_json_gz(&dir.join("generator.json.gz"), &self.state)
     }
 
-    /// Loads what [`LearntGenerator::save`] wrote.
-    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
-        self.net = self
-            .net
-            .clone()
-            .try_load_file(dir.join("generator.bpk"))
-            .map_err(|e| format!("cannot load the generator from {}: {e:?}", dir.display()))?;
-        let old = std::mem::replace(&mut self.optim, adam());
-        self.optim = old
-            .load(dir.join("generator_optim.bin"))
-            .map_err(|e| format!("cannot load the generator's optimiser: {e:?}"))?;
+    fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
+        crate::checkpoint::load_trained(&mut self.net, &mut self.optim, dir, "generator")?;
         self.state = crate::checkpoint::read_json_gz(&dir.join("generator.json.gz"))?;
         Ok(())
     }

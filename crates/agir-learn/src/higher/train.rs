@@ -23,9 +23,11 @@ use super::generator_schedule::LearntGenerator;
 use super::relabel::{
     relabel, relabelled_rewards, shared_attribute_reward, Ending, Method, Relabel,
 };
+use crate::checkpoint::Checkpoint;
 use crate::dqn::LearnStats;
 use crate::metrics::MetricsWriter;
 use crate::progress::Progress;
+use crate::TrainError;
 
 /// The metric columns of a HIGhER run, in file order.
 pub const COLUMNS: [&str; 15] = [
@@ -168,12 +170,16 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
     train_eval: &mut E,
     test_eval: &mut E,
     opts: RunOptions<'_>,
-) -> Result<TrainOutcome, String> {
+) -> Result<TrainOutcome, TrainError> {
     cfg.validate()?;
     let method = cfg.method()?;
     let actions = match env.action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
-        s => return Err(format!("HIGhER needs a discrete action space, got {s}")),
+        s => {
+            return Err(TrainError::Env(format!(
+                "HIGhER needs a discrete action space, got {s}"
+            )))
+        }
     };
     let layout = GoalLayout::of(&env.observation_space(), cfg.frames, env.padding_token())?;
     let mut agent = GoalDqn::new(cfg, actions, env.vocabulary().len(), layout)?;
@@ -193,23 +199,15 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
             crate::checkpoint::verify_dir(c)?;
             agent.load_checkpoint(c)?;
             if let Some(g) = generator.as_mut() {
-                g.load(c)?;
+                g.load_checkpoint(c)?;
             }
-            let path = c.join("loop.json");
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            Some(
-                serde_json::from_str(&text)
-                    .map_err(|e| format!("corrupt checkpoint {}: {e}", path.display()))?,
-            )
+            Some(crate::checkpoint::read_json(&c.join("loop.json"))?)
         }
         _ => None,
     };
     let mut metrics = match (opts.run_dir, &resumed) {
-        (Some(d), Some(st)) => {
-            Some(MetricsWriter::resume(d, &COLUMNS, st.frame).map_err(|e| e.to_string())?)
-        }
-        (Some(d), None) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        (Some(d), Some(st)) => Some(MetricsWriter::resume(d, &COLUMNS, st.frame)?),
+        (Some(d), None) => Some(MetricsWriter::create(d, &COLUMNS)?),
         _ => None,
     };
     let mut bar = Progress::with_mode(
@@ -253,7 +251,7 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
     for frame in first_frame..=cfg.total_frames {
         let eps = cfg.epsilon(frame - 1);
         let a = agent.act(&stack, eps);
-        let step = env.step(&a, &mut obs).map_err(|e| e.to_string())?;
+        let step = env.step(&a, &mut obs)?;
         let achieved = if step.terminated {
             env.achieved_goal()
         } else {
@@ -390,8 +388,7 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
                     .set("replay/negative", c[1])
                     .set("replay/relabelled", c[2])
                     .set("replay/timeout", c[3])
-                    .write()
-                    .map_err(|e| e.to_string())?;
+                    .write()?;
             }
         }
         // Checkpoints between episodes (the environment's state is its episode seed), after
@@ -411,7 +408,7 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
                 crate::checkpoint::write_dir_atomic(c, &st, |tmp| {
                     agent.save_checkpoint(tmp)?;
                     match &generator {
-                        Some(g) => g.save(tmp),
+                        Some(g) => g.save_checkpoint(tmp),
                         None => Ok(()),
                     }
                 })?;
@@ -453,8 +450,7 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
         eval_start.elapsed().as_secs_f64()
     ));
     if let Some(d) = opts.run_dir {
-        let json = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
-        crate::atomic::write_atomic_at(d.join(OUTCOME), json.as_bytes())?;
+        crate::checkpoint::write_json_pretty(&d.join(OUTCOME), &out)?;
         agent.save(d)?;
     }
     Ok(out)
@@ -470,20 +466,16 @@ fn store(
     origins: &mut VecDeque<Origin>,
     counts: &mut [usize; 4],
     cfg: &HigherConfig,
-) -> Result<(), String> {
+) -> Result<(), TrainError> {
     let n = agent.layout().frame_len;
     let mut frames = ep.frames.chunks_exact(n);
-    let first = frames.next().ok_or("an episode without frames")?;
-    agent
-        .buffer
-        .start_episode(first)
-        .map_err(|e| e.to_string())?;
+    let first = frames
+        .next()
+        .ok_or_else(|| TrainError::Batch("an episode without frames".into()))?;
+    agent.buffer.start_episode(first)?;
     let len = ep.actions.len();
     for (t, (frame, (&a, &r))) in frames.zip(ep.actions.iter().zip(rewards)).enumerate() {
-        agent
-            .buffer
-            .push(a, r, t + 1 == len, false, false, frame)
-            .map_err(|e| e.to_string())?;
+        agent.buffer.push(a, r, t + 1 == len, false, false, frame)?;
         origins.push_back(origin);
         counts[origin as usize] += 1;
         if origins.len() > cfg.buffer_size {
@@ -502,7 +494,7 @@ pub fn evaluate_saved<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
     dir: &Path,
     train_env: &mut E,
     test_env: &mut E,
-) -> Result<(f64, f64), String> {
+) -> Result<(f64, f64), TrainError> {
     let actions = train_env.action_space().cardinality().unwrap_or(0) as usize;
     let layout = GoalLayout::of(
         &train_env.observation_space(),
@@ -524,7 +516,7 @@ fn evaluate<E: Env<Obs = u8, Action = u32>>(
     env: &mut E,
     cfg: &HigherConfig,
     stream: u64,
-) -> Result<f64, String> {
+) -> Result<f64, TrainError> {
     let layout = agent.layout();
     let mut obs = vec![0u8; layout.frame_len];
     let mut stack = vec![0u8; layout.obs_len()];
@@ -534,7 +526,7 @@ fn evaluate<E: Env<Obs = u8, Action = u32>>(
         reset_stack(&mut stack, &obs);
         loop {
             let a = agent.act(&stack, cfg.eval_epsilon);
-            let st = env.step(&a, &mut obs).map_err(|e| e.to_string())?;
+            let st = env.step(&a, &mut obs)?;
             push_stack(&mut stack, &obs);
             if st.done() {
                 solved += u64::from(st.terminated && st.reward > 0.0);

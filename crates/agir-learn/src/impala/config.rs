@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::intrinsic::IntrinsicConfig;
 use crate::nn::NetworkConfig;
 use crate::optim::OptimizerConfig;
@@ -136,8 +137,8 @@ pub const MAX_ACTORS: usize = 1024;
 
 impl ImpalaConfig {
     /// Reads and validates a TOML config.
-    pub fn from_toml(text: &str) -> Result<ImpalaConfig, String> {
-        let cfg: ImpalaConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<ImpalaConfig, ConfigError> {
+        let cfg: ImpalaConfig = toml::from_str(text).map_err(|e| ConfigError::toml("IMPALA", e))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -148,9 +149,9 @@ impl ImpalaConfig {
     }
 
     /// Checks the values and reports every problem at once, each saying what it should be.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let mut problems = crate::config::Problems::default();
-        let mut check = |ok: bool, msg: &str| -> Result<(), String> {
+        let mut check = |ok: bool, msg: &str| -> Result<(), ConfigError> {
             problems.require(ok, msg);
             Ok(())
         };
@@ -165,7 +166,7 @@ impl ImpalaConfig {
             self.batch_size,
             "unroll_length x batch_size",
         ) {
-            check(false, &e)?;
+            check(false, &e.to_string())?;
         }
         check(
             self.actors <= MAX_ACTORS,
@@ -224,10 +225,12 @@ impl ImpalaConfig {
         for r in [
             self.optimizer.validate("optimizer"),
             self.network.validate(),
-            self.intrinsic.validate().map_err(|e| e.to_string()),
+            self.intrinsic
+                .validate()
+                .map_err(|e| ConfigError::new(e.to_string())),
         ] {
             if let Err(e) = r {
-                check(false, &e)?;
+                check(false, &e.to_string())?;
             }
         }
         problems.finish()
@@ -272,7 +275,9 @@ mod tests {
         .unwrap();
         assert_eq!(cfg.intrinsic.coef(), 0.1);
         assert!(ImpalaConfig::from_toml("unrol_length = 3").is_err());
-        let e = ImpalaConfig::from_toml("batch_size = 0").unwrap_err();
+        let e = ImpalaConfig::from_toml("batch_size = 0")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("batch_size"), "{e}");
     }
 

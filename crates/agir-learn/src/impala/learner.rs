@@ -19,12 +19,14 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use super::config::{ImpalaConfig, LossReduction, RewardClip};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::intrinsic::IntrinsicReward;
 use crate::nn::PolicyNet;
 use crate::nn::{cpu, seeded, to_vec};
 use crate::optim::clip_global_norm;
 use crate::returns::{vtrace, VtraceClip};
 use crate::rollout::{mask_bias, score_intrinsic, stack_states, Unroll};
+use crate::TrainError;
 
 /// What one learner step measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -65,13 +67,12 @@ pub struct Learner {
 impl Learner {
     /// A learner for `actions` actions and `view x view x 3` views, initialised from the run
     /// seed.
-    pub fn new(cfg: &ImpalaConfig, view: usize, actions: usize) -> Result<Learner, String> {
+    pub fn new(cfg: &ImpalaConfig, view: usize, actions: usize) -> Result<Learner, TrainError> {
         cfg.validate()?;
         let net = seeded(cfg.seed, |d| cfg.network.init(view, actions, d));
-        let intrinsic = cfg
-            .intrinsic
-            .build(actions, view, agir_core::seed::splitmix64(cfg.seed ^ 0x1A7))
-            .map_err(|e| e.to_string())?;
+        let intrinsic =
+            cfg.intrinsic
+                .build(actions, view, agir_core::seed::splitmix64(cfg.seed ^ 0x1A7))?;
         Ok(Learner {
             cfg: cfg.clone(),
             net,
@@ -115,15 +116,15 @@ impl Learner {
     }
 
     /// One learner step on `unrolls` (all of the same length).
-    pub fn learn(&mut self, unrolls: &[Unroll]) -> Result<LearnStats, String> {
+    pub fn learn(&mut self, unrolls: &[Unroll]) -> Result<LearnStats, TrainError> {
         let b = unrolls.len();
         let t = unrolls.first().map_or(0, |u| u.len);
         if b == 0 || t == 0 || unrolls.iter().any(|u| u.len != t) {
-            return Err(format!(
+            return Err(TrainError::Batch(format!(
                 "a learner batch needs unrolls of one non-zero length, got {b} unrolls of \
                  lengths {:?}",
                 unrolls.iter().map(|u| u.len).collect::<Vec<_>>()
-            ));
+            )));
         }
         let view = self.net.view();
         let mut stats = LearnStats {
@@ -217,8 +218,7 @@ impl Learner {
                 &v[..t],
                 v[t],
                 clip,
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
             vs.extend(o.vs);
             adv.extend(o.pg_advantages);
         }
@@ -246,28 +246,37 @@ impl Learner {
         self.frames += (b * t) as u64;
         Ok(stats)
     }
+}
 
-    /// Saves the network, optimiser, intrinsic state and counters into `dir`.
-    pub fn save(&self, dir: &std::path::Path) -> Result<(), String> {
+/// The counters of a [`Learner`] (`learner.json` of its checkpoint).
+#[derive(Serialize, Deserialize)]
+struct Counters {
+    steps: u64,
+    frames: u64,
+}
+
+/// The network, optimiser, intrinsic reward's state and counters.
+impl Checkpoint for Learner {
+    fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
         crate::checkpoint::save_trained(&self.net, &self.optim, dir, "policy")?;
         if let Some(m) = &self.intrinsic {
-            m.save(dir)?;
+            m.save_checkpoint(dir)?;
         }
-        let json = serde_json::json!({"steps": self.steps, "frames": self.frames});
-        crate::atomic::write_atomic_at(dir.join("learner.json"), json.to_string().as_bytes())
+        let counters = Counters {
+            steps: self.steps,
+            frames: self.frames,
+        };
+        crate::checkpoint::write_json(&dir.join("learner.json"), &counters)
     }
 
-    /// Restores what [`Learner::save`] wrote, into a learner built with the same config.
-    pub fn load(&mut self, dir: &std::path::Path) -> Result<(), String> {
+    fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
         crate::checkpoint::load_trained(&mut self.net, &mut self.optim, dir, "policy")?;
         if let Some(m) = self.intrinsic.as_mut() {
-            m.load(dir)?;
+            m.load_checkpoint(dir)?;
         }
-        let text = std::fs::read_to_string(dir.join("learner.json"))
-            .map_err(|e| format!("cannot read learner.json: {e}"))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
-        self.steps = v["steps"].as_u64().ok_or("learner.json: no steps")?;
-        self.frames = v["frames"].as_u64().ok_or("learner.json: no frames")?;
+        let counters: Counters = crate::checkpoint::read_json(&dir.join("learner.json"))?;
+        self.steps = counters.steps;
+        self.frames = counters.frames;
         Ok(())
     }
 }

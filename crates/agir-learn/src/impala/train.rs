@@ -28,12 +28,13 @@ use serde::{Deserialize, Serialize};
 
 use super::config::ImpalaConfig;
 use super::learner::{LearnStats, Learner};
-use crate::checkpoint::write_json;
+use crate::checkpoint::{write_json, Checkpoint, CheckpointError};
 use crate::intrinsic::IntrinsicReward;
 use crate::metrics::MetricsWriter;
 use crate::nn::PolicyNet;
 use crate::progress::Progress;
 use crate::rollout::{Actor, ActorState, EpisodeStats, Tally, Unroll, Visits};
+use crate::TrainError;
 
 /// The metric columns of an IMPALA run, in file order. The keys IMPALA shares with PPO
 /// (`charts/episodic_return`, `losses/policy_loss`, `losses/value_loss`, `losses/entropy`,
@@ -150,16 +151,15 @@ pub struct Exploration {
 
 impl Exploration {
     /// Reads `run_dir/exploration.json`.
-    pub fn read(run_dir: &Path) -> Result<Exploration, String> {
+    pub fn read(run_dir: &Path) -> Result<Exploration, CheckpointError> {
         let path = run_dir.join("exploration.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            format!(
-                "cannot read {}: {e} (is {} an IMPALA run directory?)",
-                path.display(),
+        if !path.exists() {
+            return Err(CheckpointError::Mismatch(format!(
+                "{} has no exploration.json: is it an IMPALA run directory?",
                 run_dir.display()
-            )
-        })?;
-        serde_json::from_str(&text).map_err(|e| format!("{} is corrupt: {e}", path.display()))
+            )));
+        }
+        crate::checkpoint::read_json(&path)
     }
 
     /// The share of finished episodes that solved the task.
@@ -201,39 +201,49 @@ impl TrainOutcome {
 }
 
 /// Trains on environments built by `make_env(global index)`.
-pub fn train_on<E, F>(
+pub fn train_on<E, F, FE>(
     cfg: &ImpalaConfig,
     opts: RunOptions<'_>,
     make_env: F,
-) -> Result<TrainOutcome, String>
+) -> Result<TrainOutcome, TrainError>
 where
     E: Env<Obs = u8, Action = u32> + FullState + Send + 'static,
-    F: Fn(u64) -> Result<E, String>,
+    F: Fn(u64) -> Result<E, FE>,
+    FE: std::fmt::Display,
 {
     train_with(cfg, opts, make_env, None)
 }
 
 /// [`train_on`] with an intrinsic reward built by the caller instead of from the config (one
 /// that shares state with the environments).
-pub fn train_with<E, F>(
+pub fn train_with<E, F, FE>(
     cfg: &ImpalaConfig,
     opts: RunOptions<'_>,
     make_env: F,
     method: Option<Box<dyn IntrinsicReward>>,
-) -> Result<TrainOutcome, String>
+) -> Result<TrainOutcome, TrainError>
 where
     E: Env<Obs = u8, Action = u32> + FullState + Send + 'static,
-    F: Fn(u64) -> Result<E, String>,
+    F: Fn(u64) -> Result<E, FE>,
+    FE: std::fmt::Display,
 {
     cfg.validate()?;
-    let probe = make_env(0)?;
+    let probe = make_env(0).map_err(TrainError::env)?;
     let view = match probe.observation_space().shape.as_slice() {
         [v, w, 3] if v == w => *v,
-        s => return Err(format!("IMPALA needs [V, V, 3] grid views, got {s:?}")),
+        s => {
+            return Err(TrainError::Env(format!(
+                "IMPALA needs [V, V, 3] grid views, got {s:?}"
+            )))
+        }
     };
     let actions = match probe.action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
-        s => return Err(format!("IMPALA needs a discrete action space, got {s}")),
+        s => {
+            return Err(TrainError::Env(format!(
+                "IMPALA needs a discrete action space, got {s}"
+            )))
+        }
     };
     let mut learner = Learner::new(cfg, view, actions)?;
     if let Some(m) = method {
@@ -247,7 +257,7 @@ where
     if let (Some(c), true) = (&checkpoint, opts.resume) {
         if c.join("loop.json").exists() {
             crate::checkpoint::verify_dir(c)?;
-            learner.load(c)?;
+            learner.load_checkpoint(c)?;
             state = crate::checkpoint::read_json(&c.join("loop.json"))?;
             state.resumes += 1;
             if exact && c.join(ACTORS_FILE).exists() {
@@ -256,14 +266,12 @@ where
         }
     }
     if let Some(d) = opts.run_dir {
-        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
-        crate::atomic::write_atomic_at(d.join("config.toml"), cfg.to_toml().as_bytes())?;
+        std::fs::create_dir_all(d).map_err(|e| CheckpointError::io("create", d, e))?;
+        crate::checkpoint::write_file(&d.join("config.toml"), cfg.to_toml().as_bytes())?;
     }
     let mut metrics = match opts.run_dir {
-        Some(d) if state.resumes > 0 => {
-            Some(MetricsWriter::resume(d, &COLUMNS, learner.frames()).map_err(|e| e.to_string())?)
-        }
-        Some(d) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        Some(d) if state.resumes > 0 => Some(MetricsWriter::resume(d, &COLUMNS, learner.frames())?),
+        Some(d) => Some(MetricsWriter::create(d, &COLUMNS)?),
         None => None,
     };
     let mut bar = Progress::with_mode(
@@ -285,9 +293,9 @@ where
     // Actors: environments numbered globally so episode seeds never repeat across actors.
     let first_episode = learner.frames();
     let per = cfg.actor_envs();
-    let build_actor = |k: usize| -> Result<Actor<E>, String> {
+    let build_actor = |k: usize| -> Result<Actor<E>, TrainError> {
         let envs = (0..per)
-            .map(|i| make_env((k * per + i) as u64))
+            .map(|i| make_env((k * per + i) as u64).map_err(TrainError::env))
             .collect::<Result<Vec<_>, _>>()?;
         let mut actor = Actor::new(
             envs,
@@ -295,15 +303,15 @@ where
             first_episode,
             cfg.seed,
             ((state.resumes as u64) << 32) | k as u64,
-        );
+        )?;
         if let Some(saved) = &saved_actors {
             let snapshot = saved.actors.get(k).ok_or_else(|| {
-                format!(
+                CheckpointError::Mismatch(format!(
                     "the checkpoint holds {} actors, the config asks for {}: resume with the \
                      same config",
                     saved.actors.len(),
                     cfg.actors.max(1)
-                )
+                ))
             })?;
             actor.restore(snapshot)?;
         }
@@ -404,7 +412,7 @@ where
         0 => u64::MAX,
         c => (learner.frames() / c + 1) * c,
     };
-    let result = (|| -> Result<(), String> {
+    let result = (|| -> Result<(), TrainError> {
         while learner.frames() < cfg.total_frames {
             let clock = Instant::now();
             let (batch, episodes, seen) = source.next_batch(cfg, &learner)?;
@@ -478,8 +486,7 @@ where
                             "losses/intrinsic_inverse",
                             stats.intrinsic_inverse.map(f64::from),
                         )
-                        .write()
-                        .map_err(|e| e.to_string())?;
+                        .write()?;
                 }
             }
             let last = frames >= cfg.total_frames;
@@ -597,21 +604,21 @@ struct ActorLink {
     handle: std::thread::JoinHandle<()>,
 }
 
-type ActorMessage = Result<ActorReply, String>;
+type ActorMessage = Result<ActorReply, TrainError>;
 
 /// A learner batch with the episodes that ended while it was played and the actors' tallies.
 type Batch = (Vec<Unroll>, Vec<EpisodeStats>, Vec<Tally>);
 
 /// Where unrolls come from.
-enum Source<E: Env<Obs = u8, Action = u32> + FullState> {
+enum Source<E: Env<Obs = u8, Action = u32> + FullState + Send> {
     /// One actor run in turn with the learner on this thread.
     InTurn(Box<Actor<E>>, VecDeque<Unroll>),
     /// Actor threads, in the order their unrolls fill a batch.
     Threads(Vec<ActorLink>),
 }
 
-impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
-    fn next_batch(&mut self, cfg: &ImpalaConfig, learner: &Learner) -> Result<Batch, String> {
+impl<E: Env<Obs = u8, Action = u32> + FullState + Send> Source<E> {
+    fn next_batch(&mut self, cfg: &ImpalaConfig, learner: &Learner) -> Result<Batch, TrainError> {
         let b = cfg.batch_size;
         let mut episodes = Vec::new();
         let mut visits = Vec::new();
@@ -633,14 +640,12 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
                 for link in links.iter_mut() {
                     let part = match link.ahead.pop_front() {
                         Some(part) => part,
-                        None => match link
-                            .unrolls
-                            .recv()
-                            .map_err(|_| "an actor thread stopped".to_string())??
-                        {
+                        None => match link.unrolls.recv().map_err(|_| actor_stopped())?? {
                             ActorReply::Batch(part) => part,
                             ActorReply::Snapshot(_) => {
-                                return Err("an actor sent a snapshot nobody asked for".into())
+                                return Err(TrainError::Actor(
+                                    "an actor sent a snapshot nobody asked for".into(),
+                                ))
                             }
                         },
                     };
@@ -656,7 +661,7 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
     /// Every actor's state and the batches it played ahead, taken before the learner's next
     /// policy goes out: each actor thread answers when it waits for that policy, after the
     /// batches the lag lets it play.
-    fn snapshot(&mut self) -> Result<SavedActors, String> {
+    fn snapshot(&mut self) -> Result<SavedActors, TrainError> {
         match self {
             Source::InTurn(actor, pending) => Ok(SavedActors {
                 actors: vec![actor.snapshot()],
@@ -670,15 +675,11 @@ impl<E: Env<Obs = u8, Action = u32> + FullState> Source<E> {
                 for link in links.iter() {
                     link.params
                         .send(ToActor::Snapshot)
-                        .map_err(|_| "an actor thread stopped".to_string())?;
+                        .map_err(|_| actor_stopped())?;
                 }
                 for link in links.iter_mut() {
                     loop {
-                        match link
-                            .unrolls
-                            .recv()
-                            .map_err(|_| "an actor thread stopped".to_string())??
-                        {
+                        match link.unrolls.recv().map_err(|_| actor_stopped())?? {
                             ActorReply::Batch(part) => link.ahead.push_back(part),
                             ActorReply::Snapshot(state) => {
                                 saved.actors.push(state);
@@ -723,12 +724,19 @@ fn write_checkpoint(
     st: &LoopState,
     actors: Option<&SavedActors>,
     dir: &Path,
-) -> Result<(), String> {
+) -> Result<(), TrainError> {
     crate::checkpoint::write_dir_atomic(dir, st, |tmp| {
-        learner.save(tmp)?;
+        learner.save_checkpoint(tmp)?;
         match actors {
             Some(a) => crate::checkpoint::write_json_gz(&tmp.join(ACTORS_FILE), a),
             None => Ok(()),
         }
-    })
+    })?;
+    Ok(())
+}
+
+/// The error of a learner whose actor thread is gone (it panicked or returned early; its own
+/// error, if it sent one, comes first).
+fn actor_stopped() -> TrainError {
+    TrainError::Actor("an actor thread stopped".into())
 }

@@ -34,6 +34,7 @@ use serde::{Deserialize, Serialize};
 
 use super::nets;
 use super::{IntrinsicError, IntrinsicReward, TransitionBatch};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::nn::{cpu, seeded, to_vec, GRID_SCALE};
 use crate::rollout::sample;
 
@@ -320,9 +321,9 @@ struct TeacherState {
     schedule: ThresholdSchedule,
 }
 
-impl Teacher {
-    /// Saves the network, optimiser, baseline and threshold into `dir`.
-    pub fn save(&self, dir: &Path) -> Result<(), String> {
+/// The teacher's network, optimiser, baseline and threshold.
+impl Checkpoint for Teacher {
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), CheckpointError> {
         nets::save_trained(&self.net, &self.optim, dir, "amigo_teacher")?;
         let st = TeacherState {
             baseline: self.baseline,
@@ -331,8 +332,7 @@ impl Teacher {
         crate::checkpoint::write_json(&dir.join("amigo_teacher.json"), &st)
     }
 
-    /// Restores what [`Teacher::save`] wrote.
-    pub fn load(&mut self, dir: &Path) -> Result<(), String> {
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         nets::load_trained(&mut self.net, &mut self.optim, dir, "amigo_teacher")?;
         let st: TeacherState = crate::checkpoint::read_json(&dir.join("amigo_teacher.json"))?;
         self.baseline = st.baseline;
@@ -458,13 +458,15 @@ impl IntrinsicReward for Amigo {
             .map(|&r| student_reward(r, 1.0))
             .collect())
     }
+}
 
-    fn save(&self, dir: &Path) -> Result<(), String> {
-        self.teacher.lock().teacher.save(dir)
+impl Checkpoint for Amigo {
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), CheckpointError> {
+        self.teacher.lock().teacher.save_checkpoint(dir)
     }
 
-    fn load(&mut self, dir: &Path) -> Result<(), String> {
-        self.teacher.lock().teacher.load(dir)
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), CheckpointError> {
+        self.teacher.lock().teacher.load_checkpoint(dir)
     }
 }
 

@@ -9,6 +9,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::{IntrinsicError, IntrinsicReward, TransitionBatch};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 
 /// COUNT's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,17 +65,18 @@ impl IntrinsicReward for Count {
             })
             .collect())
     }
+}
 
-    fn save(&self, dir: &Path) -> Result<(), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+impl Checkpoint for Count {
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), CheckpointError> {
+        std::fs::create_dir_all(dir).map_err(|e| CheckpointError::io("create", dir, e))?;
         // Sorted pairs: the same counts always write the same file.
         let mut pairs: Vec<(u64, u64)> = self.counts.iter().map(|(&k, &v)| (k, v)).collect();
         pairs.sort_unstable();
         crate::checkpoint::write_json(&dir.join("count.json"), &pairs)
     }
 
-    fn load(&mut self, dir: &Path) -> Result<(), String> {
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         let pairs: Vec<(u64, u64)> = crate::checkpoint::read_json(&dir.join("count.json"))?;
         self.counts = pairs.into_iter().collect();
         Ok(())
@@ -102,9 +104,9 @@ mod tests {
         assert_eq!(c.visits(9), 4);
 
         let dir = std::env::temp_dir().join(format!("agir-count-{}", std::process::id()));
-        c.save(&dir).unwrap();
+        c.save_checkpoint(&dir).unwrap();
         let mut d = Count::new();
-        d.load(&dir).unwrap();
+        d.load_checkpoint(&dir).unwrap();
         assert_eq!((d.visits(9), d.visits(5), d.states()), (4, 2, 2));
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -35,6 +35,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::{IntrinsicError, IntrinsicReward, TransitionBatch};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 
 /// The shape of the usefulness bonus `B` as a function of the ratio `I(a)/U(a)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -222,26 +223,29 @@ impl IntrinsicReward for Dowham {
             })
             .collect())
     }
+}
 
-    fn save(&self, dir: &Path) -> Result<(), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        let json = serde_json::json!({
-            "used": self.counts.used,
-            "effective": self.counts.effective,
-            "recent": self.recent,
-        });
-        crate::checkpoint::write_json(&dir.join("dowham.json"), &json)
+/// DoWhaM's checkpoint (`dowham.json`): the action counts and the recent uses.
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    used: Vec<u64>,
+    effective: Vec<u64>,
+    #[serde(default)]
+    recent: std::collections::VecDeque<(u32, bool)>,
+}
+
+impl Checkpoint for Dowham {
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), CheckpointError> {
+        std::fs::create_dir_all(dir).map_err(|e| CheckpointError::io("create", dir, e))?;
+        let saved = Saved {
+            used: self.counts.used.clone(),
+            effective: self.counts.effective.clone(),
+            recent: self.recent.clone(),
+        };
+        crate::checkpoint::write_json(&dir.join("dowham.json"), &saved)
     }
 
-    fn load(&mut self, dir: &Path) -> Result<(), String> {
-        #[derive(Deserialize)]
-        struct Saved {
-            used: Vec<u64>,
-            effective: Vec<u64>,
-            #[serde(default)]
-            recent: std::collections::VecDeque<(u32, bool)>,
-        }
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         let p = dir.join("dowham.json");
         let saved: Saved = crate::checkpoint::read_json(&p)?;
         let counts = ActionCounts {
@@ -249,12 +253,12 @@ impl IntrinsicReward for Dowham {
             effective: saved.effective,
         };
         if counts.used.len() != self.counts.used.len() {
-            return Err(format!(
-                "{} counts {} actions, this run has {}",
+            return Err(CheckpointError::Mismatch(format!(
+                "{} counts {} actions, this run has {}: resume with the same environment",
                 p.display(),
                 counts.used.len(),
                 self.counts.used.len()
-            ));
+            )));
         }
         self.counts = counts;
         self.recent = saved.recent;
@@ -356,9 +360,9 @@ mod tests {
         m.rewards(&o.batch()).unwrap();
         assert_eq!((m.counts().used[3], m.counts().effective[3]), (3, 2));
         let dir = std::env::temp_dir().join(format!("agir-dowham-w-{}", std::process::id()));
-        m.save(&dir).unwrap();
+        m.save_checkpoint(&dir).unwrap();
         let mut n = Dowham::new(m.cfg.clone(), 7).unwrap();
-        n.load(&dir).unwrap();
+        n.load_checkpoint(&dir).unwrap();
         let one = Owned::new(&[3], &[true], &[1], &[1]);
         // Both forget the same oldest (ineffective) use: U = 3, I = 3.
         n.rewards(&one.batch()).unwrap();
@@ -389,9 +393,9 @@ mod tests {
         let mut m = Dowham::new(DowhamConfig::default(), 7).unwrap();
         let o = Owned::new(&[3, 2], &[true, false], &[1, 2], &[1, 1]);
         m.rewards(&o.batch()).unwrap();
-        m.save(&dir).unwrap();
+        m.save_checkpoint(&dir).unwrap();
         let mut n = Dowham::new(DowhamConfig::default(), 7).unwrap();
-        n.load(&dir).unwrap();
+        n.load_checkpoint(&dir).unwrap();
         assert_eq!(n.counts(), m.counts());
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -26,11 +26,12 @@ pub mod ride;
 pub mod rnd;
 
 use std::collections::HashMap;
-use std::path::Path;
 
 pub use agir_core::FullState;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use crate::checkpoint::Checkpoint;
 
 pub use amigo::{Amigo, AmigoConfig, SharedTeacher};
 pub use count::{Count, CountConfig};
@@ -182,7 +183,7 @@ pub struct IntrinsicLosses {
 }
 
 /// An intrinsic reward `r^i(s_t, a_t, s_{t+1})` (thesis 3.3).
-pub trait IntrinsicReward: Send {
+pub trait IntrinsicReward: Checkpoint + Send {
     /// The method's name (`dowham`, `count`, `rnd`, `ride`).
     fn name(&self) -> &'static str;
 
@@ -195,13 +196,6 @@ pub trait IntrinsicReward: Send {
         batch.check()?;
         Ok(IntrinsicLosses::default())
     }
-
-    /// Saves the method's state (counts, models, optimiser) into `dir`.
-    fn save(&self, dir: &Path) -> Result<(), String>;
-
-    /// Restores a state written by [`IntrinsicReward::save`] by a method built with the same
-    /// config.
-    fn load(&mut self, dir: &Path) -> Result<(), String>;
 }
 
 /// Which intrinsic reward a run uses, with its coefficient. In TOML:

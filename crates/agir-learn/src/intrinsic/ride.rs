@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use super::nets::{self, ObsNet};
 use super::{IntrinsicError, IntrinsicLosses, IntrinsicReward, TransitionBatch};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::nn::{cpu, seeded, to_vec, Mlp, MlpConfig};
 use crate::optim::clip_global_norm;
 
@@ -240,12 +241,14 @@ impl IntrinsicReward for Ride {
             inverse: Some(iv),
         })
     }
+}
 
-    fn save(&self, dir: &Path) -> Result<(), String> {
+impl Checkpoint for Ride {
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), CheckpointError> {
         nets::save_trained(&self.models, &self.optim, dir, "ride")
     }
 
-    fn load(&mut self, dir: &Path) -> Result<(), String> {
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         nets::load_trained(&mut self.models, &mut self.optim, dir, "ride")
     }
 }

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::nets::{self, ObsNet, RunningStats};
 use super::{IntrinsicError, IntrinsicLosses, IntrinsicReward, TransitionBatch};
+use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::nn::{cpu, seeded, to_vec};
 
 /// RND's settings.
@@ -178,23 +179,18 @@ impl IntrinsicReward for Rnd {
             inverse: None,
         })
     }
+}
 
-    fn save(&self, dir: &Path) -> Result<(), String> {
+impl Checkpoint for Rnd {
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), CheckpointError> {
         nets::save_trained(&self.predictor, &self.optim, dir, "rnd_predictor")?;
-        self.target
-            .clone()
-            .save_file(dir.join("rnd_target.bpk"))
-            .map_err(|e| format!("cannot save the RND target: {e:?}"))?;
+        crate::checkpoint::save_record(&self.target, dir, "rnd_target")?;
         crate::checkpoint::write_json(&dir.join("rnd_stats.json"), &self.stats)
     }
 
-    fn load(&mut self, dir: &Path) -> Result<(), String> {
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), CheckpointError> {
         nets::load_trained(&mut self.predictor, &mut self.optim, dir, "rnd_predictor")?;
-        self.target = self
-            .target
-            .clone()
-            .try_load_file(dir.join("rnd_target.bpk"))
-            .map_err(|e| format!("cannot load the RND target: {e:?}"))?;
+        self.target = crate::checkpoint::load_record(self.target.clone(), dir, "rnd_target")?;
         self.stats = crate::checkpoint::read_json(&dir.join("rnd_stats.json"))?;
         Ok(())
     }

@@ -25,7 +25,9 @@ use rand::{Rng, SeedableRng};
 
 use super::game::{Game, GameSampler, Speakers};
 use super::guesser::{correct, Guesser};
+use crate::config::ConfigError;
 use crate::nn::{to_vec, LstmCell, RecurrentConfig};
+use crate::TrainError;
 
 /// Logit given to words already asked: their probability underflows to 0.
 const ASKED: f32 = -1.0e9;
@@ -258,21 +260,21 @@ pub fn train_enquirer(
     guesser: &Guesser,
     speakers: &Speakers,
     t: &EnquirerTraining,
-) -> Result<TrainedEnquirer, String> {
+) -> Result<TrainedEnquirer, TrainError> {
     let words = t.games.words;
     if speakers.len() < t.games.guests || words == 0 || words > speakers.vocabulary {
-        return Err(format!(
+        return Err(TrainError::Config(ConfigError::new(format!(
             "the enquirer needs at least {} speakers and 1 to {} words, got {} and {words}",
             t.games.guests,
             speakers.vocabulary,
             speakers.len()
-        ));
+        ))));
     }
     if speakers.dim != cfg.dim || speakers.vocabulary != cfg.vocabulary {
-        return Err(format!(
+        return Err(TrainError::Config(ConfigError::new(format!(
             "enquirer of dim {} over {} words on embeddings of dim {} over {} words",
             cfg.dim, cfg.vocabulary, speakers.dim, speakers.vocabulary
-        ));
+        ))));
     }
     let (mut policy, mut critic) = crate::nn::seeded(t.seed, |d| {
         (
@@ -328,8 +330,7 @@ pub fn train_enquirer(
                 &values[i * words..(i + 1) * words],
                 0.0,
                 t.lambda,
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
             advantages[i * words..(i + 1) * words].copy_from_slice(&out.advantages);
             returns[i * words..(i + 1) * words].copy_from_slice(&out.returns);
         }

@@ -12,7 +12,9 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::SeedableRng;
 
 use super::game::{Game, GameSampler, Speakers};
+use crate::config::ConfigError;
 use crate::nn::to_vec;
+use crate::TrainError;
 
 /// The guesser's sizes (the thesis' defaults).
 #[derive(Clone, Debug, PartialEq)]
@@ -223,22 +225,22 @@ pub fn train_guesser(
     train: &Speakers,
     validation: &Speakers,
     t: &GuesserTraining,
-) -> Result<TrainedGuesser, String> {
+) -> Result<TrainedGuesser, TrainError> {
     use burn::optim::{AdamConfig, GradientsParams};
     if train.len() < t.games.guests || validation.len() < t.games.guests {
-        return Err(format!(
+        return Err(TrainError::Config(ConfigError::new(format!(
             "the guesser needs at least {} training and validation speakers (guests per game), \
              got {} and {}",
             t.games.guests,
             train.len(),
             validation.len()
-        ));
+        ))));
     }
     if train.dim != cfg.dim || t.games.words == 0 || t.games.words > train.vocabulary {
-        return Err(format!(
+        return Err(TrainError::Config(ConfigError::new(format!(
             "guesser of dim {} on embeddings of dim {} with {} words of {}",
             cfg.dim, train.dim, t.games.words, train.vocabulary
-        ));
+        ))));
     }
     let mut net = crate::nn::seeded(t.seed, |d| crate::nn::materialised(cfg.init(d)));
     let device = crate::nn::cpu(true);
@@ -340,7 +342,8 @@ mod tests {
             &s,
             &GuesserTraining::default(),
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("at least 5"), "{e}");
     }
 }

@@ -50,24 +50,27 @@ impl Default for NetworkConfig {
 
 impl NetworkConfig {
     /// Checks the values, saying which is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), crate::config::ConfigError> {
+        use crate::config::ConfigError;
         if self.width == 0 {
-            return Err("network.width must be > 0 (papers: 1024, CPU default 128)".into());
-        }
-        if !(self.input_scale.is_finite() && self.input_scale > 0.0) {
-            return Err(format!(
-                "network.input_scale must be > 0 (1: the raw encodings, as RIDE), got {}",
-                self.input_scale
+            return Err(ConfigError::new(
+                "network.width must be > 0 (papers: 1024, CPU default 128)",
             ));
         }
+        if !(self.input_scale.is_finite() && self.input_scale > 0.0) {
+            return Err(ConfigError::new(format!(
+                "network.input_scale must be > 0 (1: the raw encodings, as RIDE), got {}",
+                self.input_scale
+            )));
+        }
         if self.width > crate::config::MAX_WIDTH {
-            return Err(format!(
+            return Err(ConfigError::new(format!(
                 "network.width = {} needs about {:.0} GiB for the network (the limit is {}; \
                  papers: 1024)",
                 self.width,
                 crate::config::width_gib(self.width),
                 crate::config::MAX_WIDTH
-            ));
+            )));
         }
         Ok(())
     }

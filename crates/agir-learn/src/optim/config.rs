@@ -62,12 +62,12 @@ impl Default for OptimizerConfig {
 
 impl OptimizerConfig {
     /// Checks the values, saying which is wrong (`what` names the config section).
-    pub fn validate(&self, what: &str) -> Result<(), String> {
+    pub fn validate(&self, what: &str) -> Result<(), crate::config::ConfigError> {
         let ok = |c: bool, m: &str| {
             if c {
                 Ok(())
             } else {
-                Err(format!("{what}.{m}"))
+                Err(crate::config::ConfigError::new(format!("{what}.{m}")))
             }
         };
         ok((0.0..1.0).contains(&self.alpha), "alpha must be in [0, 1)")?;

@@ -52,15 +52,18 @@ impl LrSchedule {
     }
 
     /// Checks the values, saying which is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), crate::config::ConfigError> {
+        use crate::config::ConfigError;
         let w = self.warmup();
         if !(0.0..1.0).contains(&w) {
-            return Err(format!("lr_schedule.warmup must be in [0, 1), got {w}"));
+            return Err(ConfigError::new(format!(
+                "lr_schedule.warmup must be in [0, 1), got {w}"
+            )));
         }
         match *self {
-            LrSchedule::Linear { end, .. } | LrSchedule::Cosine { end, .. } if end < 0.0 => {
-                Err(format!("lr_schedule.end must be >= 0, got {end}"))
-            }
+            LrSchedule::Linear { end, .. } | LrSchedule::Cosine { end, .. } if end < 0.0 => Err(
+                ConfigError::new(format!("lr_schedule.end must be >= 0, got {end}")),
+            ),
             _ => Ok(()),
         }
     }
@@ -128,9 +131,13 @@ mod tests {
             end: -1.0,
             warmup: 0.0,
         };
-        assert!(bad.validate().unwrap_err().contains("lr_schedule.end"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("lr_schedule.end"));
         let bad = LrSchedule::Constant { warmup: 1.0 };
-        assert!(bad.validate().unwrap_err().contains("warmup"));
+        assert!(bad.validate().unwrap_err().to_string().contains("warmup"));
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::intrinsic::IntrinsicConfig;
 use crate::nn::NetworkConfig;
 
@@ -88,8 +89,8 @@ impl Default for PpoConfig {
 
 impl PpoConfig {
     /// Reads and validates a TOML config.
-    pub fn from_toml(text: &str) -> Result<PpoConfig, String> {
-        let cfg: PpoConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<PpoConfig, ConfigError> {
+        let cfg: PpoConfig = toml::from_str(text).map_err(|e| ConfigError::toml("PPO", e))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -100,9 +101,9 @@ impl PpoConfig {
     }
 
     /// Checks the values and reports every problem at once.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let mut problems = crate::config::Problems::default();
-        let mut check = |ok: bool, msg: &str| -> Result<(), String> {
+        let mut check = |ok: bool, msg: &str| -> Result<(), ConfigError> {
             problems.require(ok, msg);
             Ok(())
         };
@@ -115,7 +116,7 @@ impl PpoConfig {
         if let Err(e) =
             crate::config::batch_fits(self.num_steps, self.num_envs, "num_steps x num_envs")
         {
-            check(false, &e)?;
+            check(false, &e.to_string())?;
         }
         check(
             self.num_minibatches > 0 && self.num_envs.is_multiple_of(self.num_minibatches),
@@ -139,10 +140,12 @@ impl PpoConfig {
         check(self.log_every > 0, "log_every must be > 0")?;
         for r in [
             self.network.validate(),
-            self.intrinsic.validate().map_err(|e| e.to_string()),
+            self.intrinsic
+                .validate()
+                .map_err(|e| ConfigError::new(e.to_string())),
         ] {
             if let Err(e) = r {
-                check(false, &e)?;
+                check(false, &e.to_string())?;
             }
         }
         problems.finish()
@@ -160,7 +163,9 @@ mod tests {
 
     #[test]
     fn minibatches_must_divide_the_environments() {
-        let e = PpoConfig::from_toml("num_envs = 6\nnum_minibatches = 4").unwrap_err();
+        let e = PpoConfig::from_toml("num_envs = 6\nnum_minibatches = 4")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("num_minibatches"), "{e}");
         assert!(PpoConfig::from_toml("num_envs = 8\nnum_minibatches = 4").is_ok());
         assert!(PpoConfig::from_toml("clip = 0.1").is_err());

@@ -32,6 +32,7 @@ use crate::returns::gae;
 use crate::rollout::{
     mask_bias, score_intrinsic, stack_states, Actor, ActorState, EpisodeStats, Unroll,
 };
+use crate::TrainError;
 
 /// The metric columns of a PPO run, in file order.
 pub const COLUMNS: [&str; 13] = [
@@ -123,28 +124,37 @@ const POLICY_NAME: &str = "policy";
 const EPISODES_FILE: &str = "episodes.json.gz";
 
 /// Trains on environments built by `make_env(index)`.
-pub fn train_on<E, F>(
+pub fn train_on<E, F, FE>(
     cfg: &PpoConfig,
     opts: RunOptions<'_>,
     make_env: F,
-) -> Result<PpoOutcome, String>
+) -> Result<PpoOutcome, TrainError>
 where
-    E: Env<Obs = u8, Action = u32> + FullState,
-    F: Fn(u64) -> Result<E, String>,
+    E: Env<Obs = u8, Action = u32> + FullState + Send,
+    F: Fn(u64) -> Result<E, FE>,
+    FE: std::fmt::Display,
 {
     cfg.validate()?;
     let envs = (0..cfg.num_envs as u64)
-        .map(&make_env)
+        .map(|i| make_env(i).map_err(TrainError::env))
         .collect::<Result<Vec<_>, _>>()?;
     let view = match envs[0].observation_space().shape.as_slice() {
         [v, w, 3] if v == w => *v,
-        s => return Err(format!("PPO needs [V, V, 3] grid views, got {s:?}")),
+        s => {
+            return Err(TrainError::Env(format!(
+                "PPO needs [V, V, 3] grid views, got {s:?}"
+            )))
+        }
     };
     let actions_n = match envs[0].action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
-        s => return Err(format!("PPO needs a discrete action space, got {s}")),
+        s => {
+            return Err(TrainError::Env(format!(
+                "PPO needs a discrete action space, got {s}"
+            )))
+        }
     };
-    let mut actor = Actor::new(envs, 0, 0, cfg.seed, 0);
+    let mut actor = Actor::new(envs, 0, 0, cfg.seed, 0)?;
     let mut net = seeded(cfg.seed, |d| cfg.network.init(view, actions_n, d));
     let mut optim = OptimizerConfig {
         kind: OptimizerKind::Adam,
@@ -154,8 +164,7 @@ where
     .build(0.0, ClipMode::Global);
     let mut intrinsic = cfg
         .intrinsic
-        .build(actions_n, view, splitmix64(cfg.seed ^ 0x1A7))
-        .map_err(|e| e.to_string())?;
+        .build(actions_n, view, splitmix64(cfg.seed ^ 0x1A7))?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix64(cfg.seed ^ 0x9905));
     let run_dir = opts.run_dir;
     let checkpoint = run_dir.map(|d| d.join("checkpoint"));
@@ -171,7 +180,7 @@ where
             let st: LoopState = crate::checkpoint::read_json(&c.join("loop.json"))?;
             crate::checkpoint::load_trained(&mut net, &mut optim, c, POLICY_NAME)?;
             if let Some(m) = intrinsic.as_mut() {
-                m.load(c)?;
+                m.load_checkpoint(c)?;
             }
             actor.restore(&st.actor)?;
             out.episodes = crate::checkpoint::read_json_gz(&c.join(EPISODES_FILE))?;
@@ -186,10 +195,8 @@ where
         }
     }
     let mut metrics = match run_dir {
-        Some(d) if resumed => {
-            Some(MetricsWriter::resume(d, &COLUMNS, out.frames).map_err(|e| e.to_string())?)
-        }
-        Some(d) => Some(MetricsWriter::create(d, &COLUMNS).map_err(|e| e.to_string())?),
+        Some(d) if resumed => Some(MetricsWriter::resume(d, &COLUMNS, out.frames)?),
+        Some(d) => Some(MetricsWriter::create(d, &COLUMNS)?),
         None => None,
     };
     let mut bar = Progress::with_mode(
@@ -260,7 +267,7 @@ where
                 .map(|&d| if d { 0.0 } else { cfg.gamma })
                 .collect();
             let v = &values[i * (t + 1)..(i + 1) * (t + 1)];
-            let g = gae(&r, &discount, &v[..t], v[t], cfg.gae_lambda).map_err(|e| e.to_string())?;
+            let g = gae(&r, &discount, &v[..t], v[t], cfg.gae_lambda)?;
             advantages.extend(g.advantages);
             returns.extend(g.returns);
         }
@@ -385,8 +392,7 @@ where
                     .set("losses/approx_kl", f64::from(stats.approx_kl))
                     .set("losses/clipfrac", f64::from(stats.clipfrac))
                     .set("losses/grad_norm", f64::from(stats.grad_norm))
-                    .write()
-                    .map_err(|e| e.to_string())?;
+                    .write()?;
             }
         }
         let last = update + 1 == updates;
@@ -407,7 +413,7 @@ where
                 crate::checkpoint::write_dir_atomic(c, &st, |tmp| {
                     crate::checkpoint::save_trained(&net, &optim, tmp, POLICY_NAME)?;
                     if let Some(m) = &intrinsic {
-                        m.save(tmp)?;
+                        m.save_checkpoint(tmp)?;
                     }
                     crate::checkpoint::write_json_gz(&tmp.join(EPISODES_FILE), &out.episodes)
                 })?;
@@ -432,14 +438,12 @@ pub fn load_policy(
     checkpoint: &Path,
     view: usize,
     actions: usize,
-) -> Result<PolicyNet, String> {
+) -> Result<PolicyNet, TrainError> {
     crate::checkpoint::verify_dir(checkpoint)?;
     let net = cfg.network.init(view, actions, &cpu(false));
-    net.try_load_file(checkpoint.join(POLICY_FILE))
-        .map_err(|e| {
-            format!(
-                "cannot load {}: {e:?}",
-                checkpoint.join(POLICY_FILE).display()
-            )
-        })
+    Ok(crate::checkpoint::load_record(
+        net,
+        checkpoint,
+        POLICY_FILE.trim_end_matches(".bpk"),
+    )?)
 }
