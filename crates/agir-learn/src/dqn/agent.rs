@@ -451,47 +451,77 @@ pub fn play_episode<E: Env<Obs = u8, Action = u32>>(
     }
 }
 
-/// The counters and random stream of a DQN agent (`agent.json` of its checkpoint; HIGhER's
-/// agent writes the same).
+/// The counters and random stream of a DQN agent (`agent.json` of its checkpoint).
 #[derive(serde::Serialize, serde::Deserialize)]
-pub(crate) struct AgentState {
-    /// Gradient steps taken.
-    pub(crate) grad_steps: u64,
-    /// The agent's random stream (exploration, sampling).
-    pub(crate) rng: Xoshiro256PlusPlus,
+struct AgentState {
+    grad_steps: u64,
+    rng: Xoshiro256PlusPlus,
+}
+
+/// Writes the training state a Q-learning agent (DQN's, HIGhER's) keeps: the online network
+/// and its optimiser (`q`), the target network, the replay and `agent.json`.
+pub(crate) fn save_q_learner<M: Module>(
+    dir: &std::path::Path,
+    (q, optim, target): (&M, &ModuleOptimizer, &M),
+    buffer: &Memory,
+    grad_steps: u64,
+    rng: &Xoshiro256PlusPlus,
+) -> Result<(), CheckpointError> {
+    use crate::checkpoint::{save_record, save_trained, write_json, write_json_gz};
+    save_trained(q, optim, dir, "q")?;
+    save_record(target, dir, "target")?;
+    write_json_gz(&dir.join("replay.json.gz"), buffer)?;
+    let state = AgentState {
+        grad_steps,
+        rng: rng.clone(),
+    };
+    write_json(&dir.join("agent.json"), &state)
+}
+
+/// Restores what [`save_q_learner`] wrote.
+pub(crate) fn load_q_learner<M: Module>(
+    dir: &std::path::Path,
+    (q, optim, target): (&mut M, &mut ModuleOptimizer, &mut M),
+    buffer: &mut Memory,
+    grad_steps: &mut u64,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Result<(), CheckpointError> {
+    use crate::checkpoint::{load_record, load_trained, read_json, read_json_gz};
+    load_trained(q, optim, dir, "q")?;
+    *target = load_record(target.clone(), dir, "target")?;
+    *buffer = read_json_gz(&dir.join("replay.json.gz"))?;
+    let state: AgentState = read_json(&dir.join("agent.json"))?;
+    *grad_steps = state.grad_steps;
+    *rng = state.rng;
+    Ok(())
 }
 
 /// Everything training needs to continue exactly: the exported model (safetensors), the
 /// training networks and optimiser states, the replay buffer and the random stream.
 impl Checkpoint for DqnAgent {
     fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
-        use crate::checkpoint::{save_record, save_trained, write_json, write_json_gz};
         std::fs::create_dir_all(dir).map_err(|e| CheckpointError::io("create", dir, e))?;
         self.save(dir)?;
-        save_trained(&self.q, &self.q_optim, dir, "q")?;
-        save_record(&self.target, dir, "target")?;
+        let nets = (&self.q, &self.q_optim, &self.target);
+        save_q_learner(dir, nets, &self.buffer, self.grad_steps, &self.rng)?;
         if let Some((c, o)) = &self.classifier {
-            save_trained(c, o, dir, "classifier")?;
+            crate::checkpoint::save_trained(c, o, dir, "classifier")?;
         }
-        write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
-        let state = AgentState {
-            grad_steps: self.grad_steps,
-            rng: self.rng.clone(),
-        };
-        write_json(&dir.join("agent.json"), &state)
+        Ok(())
     }
 
     fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
-        use crate::checkpoint::{load_record, load_trained, read_json, read_json_gz};
-        load_trained(&mut self.q, &mut self.q_optim, dir, "q")?;
-        self.target = load_record(self.target.clone(), dir, "target")?;
+        let nets = (&mut self.q, &mut self.q_optim, &mut self.target);
+        load_q_learner(
+            dir,
+            nets,
+            &mut self.buffer,
+            &mut self.grad_steps,
+            &mut self.rng,
+        )?;
         if let Some((c, o)) = self.classifier.as_mut() {
-            load_trained(c, o, dir, "classifier")?;
+            crate::checkpoint::load_trained(c, o, dir, "classifier")?;
         }
-        self.buffer = read_json_gz(&dir.join("replay.json.gz"))?;
-        let state: AgentState = read_json(&dir.join("agent.json"))?;
-        self.grad_steps = state.grad_steps;
-        self.rng = state.rng;
         Ok(())
     }
 }

@@ -16,7 +16,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::config::HigherConfig;
 use super::network::{GoalNet, GoalNetConfig};
 use crate::checkpoint::{Checkpoint, CheckpointError};
-use crate::dqn::agent::AgentState;
+use crate::dqn::agent::{load_q_learner, save_q_learner};
 use crate::dqn::{argmax, LearnStats, Memory};
 use crate::losses::huber;
 use crate::nn::{cpu, to_vec};
@@ -333,27 +333,20 @@ impl GoalDqn {
 /// checkpoint without a classifier).
 impl Checkpoint for GoalDqn {
     fn save_checkpoint(&self, dir: &std::path::Path) -> Result<(), CheckpointError> {
-        use crate::checkpoint::{save_record, save_trained, write_json, write_json_gz};
         std::fs::create_dir_all(dir).map_err(|e| CheckpointError::io("create", dir, e))?;
         self.save(dir)?;
-        save_trained(&self.q, &self.optim, dir, "q")?;
-        save_record(&self.target, dir, "target")?;
-        write_json_gz(&dir.join("replay.json.gz"), &self.buffer)?;
-        let state = AgentState {
-            grad_steps: self.grad_steps,
-            rng: self.rng.clone(),
-        };
-        write_json(&dir.join("agent.json"), &state)
+        let nets = (&self.q, &self.optim, &self.target);
+        save_q_learner(dir, nets, &self.buffer, self.grad_steps, &self.rng)
     }
 
     fn load_checkpoint(&mut self, dir: &std::path::Path) -> Result<(), CheckpointError> {
-        use crate::checkpoint::{load_record, load_trained, read_json, read_json_gz};
-        load_trained(&mut self.q, &mut self.optim, dir, "q")?;
-        self.target = load_record(self.target.clone(), dir, "target")?;
-        self.buffer = read_json_gz(&dir.join("replay.json.gz"))?;
-        let state: AgentState = read_json(&dir.join("agent.json"))?;
-        self.grad_steps = state.grad_steps;
-        self.rng = state.rng;
-        Ok(())
+        let nets = (&mut self.q, &mut self.optim, &mut self.target);
+        load_q_learner(
+            dir,
+            nets,
+            &mut self.buffer,
+            &mut self.grad_steps,
+            &mut self.rng,
+        )
     }
 }
