@@ -39,5 +39,5 @@ pub mod wrappers;
 pub use env::{Env, EnvExt, Step};
 pub use feedback::Feedback;
 pub use inspect::{Attributes, FullState, GoalOutcome, GoalTeacher, HindsightGoals, LevelView};
-pub use space::{Action, ActionSpace, DType, ObsPart, ObservationSpace, SpaceError};
+pub use space::{Action, ActionSpace, DType, Element, ObsPart, ObservationSpace, SpaceError};
 pub use vector::{AutoReset, VecEnv};

@@ -303,15 +303,25 @@ fn check_index(index: u32, n: u32) -> Result<(), SpaceError> {
     }
 }
 
-/// The element type of an observation buffer.
+/// The element type of an observation buffer, or of one of its parts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DType {
-    /// Unsigned bytes (grid encodings).
+    /// Unsigned bytes (grid encodings; the buffer of a packed space).
     U8,
     /// 32-bit token ids (text).
     U32,
     /// 32-bit floats.
     F32,
+}
+
+impl DType {
+    /// The bytes of one element.
+    pub fn size(self) -> usize {
+        match self {
+            DType::U8 => 1,
+            DType::U32 | DType::F32 => 4,
+        }
+    }
 }
 
 impl std::fmt::Display for DType {
@@ -324,43 +334,119 @@ impl std::fmt::Display for DType {
     }
 }
 
-/// A named part of an observation: `shape` elements of the buffer from `offset` on, in the
-/// buffer's element type (MiniGrid's `Dict` keys: FetchAttr's `image [7, 7, 4]` then its
-/// `mission [10]` tokens).
+/// An element type of observation buffers: how it is written to and read from the little-endian
+/// bytes of a packed observation ([`ObservationSpace::packed`], [`crate::wrappers::Packed`]).
+pub trait Element: Copy + Default + Send + Sync + 'static {
+    /// Its [`DType`].
+    const DTYPE: DType;
+    /// Writes `self` into `out` (`DTYPE.size()` bytes), little-endian.
+    fn put_le(self, out: &mut [u8]);
+    /// Reads one value from `bytes` (`DTYPE.size()` bytes), little-endian.
+    fn get_le(bytes: &[u8]) -> Self;
+}
+
+impl Element for u8 {
+    const DTYPE: DType = DType::U8;
+    fn put_le(self, out: &mut [u8]) {
+        out[0] = self;
+    }
+    fn get_le(bytes: &[u8]) -> u8 {
+        bytes[0]
+    }
+}
+
+impl Element for u32 {
+    const DTYPE: DType = DType::U32;
+    fn put_le(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
+    }
+    fn get_le(bytes: &[u8]) -> u32 {
+        u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]])
+    }
+}
+
+impl Element for f32 {
+    const DTYPE: DType = DType::F32;
+    fn put_le(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
+    }
+    fn get_le(bytes: &[u8]) -> f32 {
+        f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]])
+    }
+}
+
+/// A named part of an observation (MiniGrid's `Dict` keys: FetchAttr's `image [7, 7, 4]` then
+/// its `mission [10]` tokens), with its own element type: in a space whose buffer has the
+/// part's type the part is `len()` elements of the buffer from `offset` on; in a packed space
+/// (a byte buffer holding parts of several types) it is `len() * dtype.size()` bytes from
+/// `offset` on, each value little-endian.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ObsPart {
     /// The part's name (`image`, `mission`, ...; `obs` for a space of one part).
     pub name: String,
     /// Its shape, outermost axis first.
     pub shape: Vec<usize>,
-    /// Where it starts in the observation buffer.
+    /// The element type of its values.
+    pub dtype: DType,
+    /// For a categorical part, the number of values it takes (`0..categories`: a vocabulary's
+    /// size for token ids); `None` for numbers and for codes of several kinds.
+    pub categories: Option<usize>,
+    /// Where it starts in the observation buffer, in the buffer's elements (bytes in a packed
+    /// space).
     pub offset: usize,
 }
 
 impl ObsPart {
-    /// Its number of elements.
+    /// Its number of values.
     pub fn len(&self) -> usize {
         self.shape.iter().product()
     }
 
-    /// Whether it has no element.
+    /// Whether it has no value.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// Its elements in an observation buffer of the space it belongs to.
+    /// How many elements of a `buffer`-typed observation buffer it spans.
+    pub fn span(&self, buffer: DType) -> usize {
+        if self.dtype == buffer {
+            self.len()
+        } else {
+            self.len() * self.dtype.size() / buffer.size()
+        }
+    }
+
+    /// Its values in an observation buffer of its own element type.
     pub fn of<'a, T>(&self, obs: &'a [T]) -> &'a [T] {
         &obs[self.offset..self.offset + self.len()]
+    }
+
+    /// Its bytes in a byte buffer (a packed observation, or one of u8 parts).
+    pub fn bytes<'a>(&self, obs: &'a [u8]) -> &'a [u8] {
+        &obs[self.offset..self.offset + self.span(DType::U8)]
+    }
+
+    /// Its `i`-th value read from a byte buffer as `T` (`T::DTYPE` must be the part's type).
+    pub fn value<T: Element>(&self, obs: &[u8], i: usize) -> T {
+        debug_assert_eq!(
+            T::DTYPE,
+            self.dtype,
+            "part {} holds {}",
+            self.name,
+            self.dtype
+        );
+        let n = T::DTYPE.size();
+        T::get_le(&obs[self.offset + i * n..][..n])
     }
 }
 
 /// The shape and element type of an environment's observation, and its named parts.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ObservationSpace {
-    /// The shape, outermost axis first (a MiniGrid view is `[7, 7, 3]`, indexed `[x][y][channel]`;
-    /// a space of several parts is flat, `[total]`).
+    /// The shape of the buffer, outermost axis first (a MiniGrid view is `[7, 7, 3]`, indexed
+    /// `[x][y][channel]`; a space of several parts is flat, `[total]`).
     pub shape: Vec<usize>,
-    /// The element type.
+    /// The element type of the buffer (`U8` for a packed space, whatever its parts hold).
     pub dtype: DType,
     /// The named parts, in buffer order, covering it exactly (one part `obs` of `shape` for
     /// an observation of one piece).
@@ -373,6 +459,8 @@ impl ObservationSpace {
         let parts = vec![ObsPart {
             name: "obs".into(),
             shape: shape.clone(),
+            dtype,
+            categories: None,
             offset: 0,
         }];
         ObservationSpace {
@@ -382,7 +470,16 @@ impl ObservationSpace {
         }
     }
 
-    /// A flat space made of `parts` (name, shape), laid out one after the other.
+    /// A space of one categorical part `obs` whose values lie in `0..categories` (token ids of
+    /// a vocabulary of that size).
+    pub fn categorical(shape: Vec<usize>, dtype: DType, categories: usize) -> ObservationSpace {
+        let mut s = ObservationSpace::new(shape, dtype);
+        s.parts[0].categories = Some(categories);
+        s
+    }
+
+    /// A flat space made of `parts` (name, shape), all of the buffer's element type, laid out
+    /// one after the other.
     pub fn with_parts(dtype: DType, parts: &[(&str, &[usize])]) -> ObservationSpace {
         let mut offset = 0;
         let parts: Vec<ObsPart> = parts
@@ -391,6 +488,8 @@ impl ObservationSpace {
                 let p = ObsPart {
                     name: (*name).to_string(),
                     shape: shape.to_vec(),
+                    dtype,
+                    categories: None,
                     offset,
                 };
                 offset += p.len();
@@ -404,12 +503,50 @@ impl ObservationSpace {
         }
     }
 
+    /// This space with part `name` categorical over `0..categories` (unchanged when it has no
+    /// such part).
+    pub fn with_categories(mut self, name: &str, categories: usize) -> ObservationSpace {
+        if let Some(p) = self.parts.iter_mut().find(|p| p.name == name) {
+            p.categories = Some(categories);
+        }
+        self
+    }
+
+    /// The same observation as little-endian bytes: a `u8` buffer whose parts keep their own
+    /// element types at byte offsets (what [`crate::wrappers::Packed`] writes). A byte space is
+    /// its own packed form.
+    pub fn packed(&self) -> ObservationSpace {
+        let mut offset = 0;
+        let parts: Vec<ObsPart> = self
+            .parts
+            .iter()
+            .map(|p| {
+                let q = ObsPart {
+                    offset,
+                    ..p.clone()
+                };
+                offset += q.span(DType::U8);
+                q
+            })
+            .collect();
+        let shape = if self.dtype == DType::U8 {
+            self.shape.clone()
+        } else {
+            vec![offset]
+        };
+        ObservationSpace {
+            shape,
+            dtype: DType::U8,
+            parts,
+        }
+    }
+
     /// The part called `name`.
     pub fn part(&self, name: &str) -> Option<&ObsPart> {
         self.parts.iter().find(|p| p.name == name)
     }
 
-    /// The number of elements of one observation.
+    /// The number of elements of one observation buffer.
     pub fn len(&self) -> usize {
         self.shape.iter().product()
     }
@@ -422,13 +559,20 @@ impl ObservationSpace {
 
 impl std::fmt::Display for ObservationSpace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.parts.len() <= 1 {
+        let typed = |p: &ObsPart| {
+            if p.dtype == self.dtype {
+                format!("{:?}", p.shape)
+            } else {
+                format!("{}{:?}", p.dtype, p.shape)
+            }
+        };
+        if self.parts.len() == 1 && self.parts[0].dtype == self.dtype {
             return write!(f, "{}{:?}", self.dtype, self.shape);
         }
         write!(f, "{}{{", self.dtype)?;
         for (i, p) in self.parts.iter().enumerate() {
             let sep = if i == 0 { "" } else { ", " };
-            write!(f, "{sep}{}: {:?}", p.name, p.shape)?;
+            write!(f, "{sep}{}: {}", p.name, typed(p))?;
         }
         f.write_str("}")
     }
@@ -454,6 +598,35 @@ mod tests {
         assert_eq!(one.parts.len(), 1);
         assert_eq!(one.parts[0].shape, vec![7, 7, 3]);
         assert_eq!(one.to_string(), "u8[7, 7, 3]");
+    }
+
+    #[test]
+    fn a_packed_space_keeps_each_parts_type_at_byte_offsets() {
+        let s = ObservationSpace::with_parts(DType::U32, &[("text", &[3, 5]), ("turn", &[1])])
+            .with_categories("text", 300);
+        let p = s.packed();
+        assert_eq!((p.dtype, p.len()), (DType::U8, 64));
+        let text = p.part("text").unwrap();
+        let turn = p.part("turn").unwrap();
+        assert_eq!((text.offset, text.span(DType::U8)), (0, 60));
+        assert_eq!((turn.offset, turn.dtype), (60, DType::U32));
+        assert_eq!(text.categories, Some(300));
+        assert_eq!(p.to_string(), "u8{text: u32[3, 5], turn: u32[1]}");
+        let mut buf = vec![0u8; 64];
+        299u32.put_le(&mut buf[4..8]);
+        7u32.put_le(&mut buf[60..64]);
+        assert_eq!(text.value::<u32>(&buf, 1), 299);
+        assert_eq!(turn.value::<u32>(&buf, 0), 7);
+        assert_eq!(turn.bytes(&buf), &[7, 0, 0, 0]);
+        // A byte space is its own packed form.
+        let grid = ObservationSpace::new(vec![7, 7, 3], DType::U8);
+        assert_eq!(grid.packed(), grid);
+        let one = ObservationSpace::categorical(vec![4], DType::F32, 2).packed();
+        assert_eq!(
+            (one.shape.clone(), one.parts[0].dtype),
+            (vec![16], DType::F32)
+        );
+        assert_eq!(f32::get_le(&1.5f32.to_le_bytes()), 1.5);
     }
 
     #[test]

@@ -11,6 +11,7 @@ use agir_core::Env;
 use agir_learn::dqn::{self, DqnAgent, DqnConfig};
 use agir_learn::higher::HigherConfig;
 use agir_learn::impala::{self, ImpalaConfig, Learner};
+use agir_learn::nn::GridView;
 use agir_learn::ppo::PpoConfig;
 use agir_learn::progress::ProgressMode;
 use agir_learn::Checkpoint;
@@ -402,11 +403,9 @@ pub fn train_dqn(
             Ok(_) => {}
             Err(_) => run_dir::write_atomic(&saved, game.json.as_bytes())?,
         }
-        let (mut env, layout) = (game.env, game.layout);
+        let mut env = game.env;
         let mut probe = env.clone();
-        run(dqn::train_layout_on(
-            cfg, &mut env, &mut probe, layout, opts,
-        ))?
+        run(dqn::train_agent_on(cfg, &mut env, &mut probe, opts))?
     } else {
         envs::train_dqn(cfg, opts)?
     };
@@ -463,10 +462,9 @@ fn eval_dqn(cfg: &DqnConfig, dir: &Path, episodes: u64) -> Result<Report, LabErr
         let path = dir.join("game.json");
         let json = std::fs::read_to_string(&path).map_err(|e| LabError::io(&path, e))?;
         let game = envs::dqn_text_game(cfg, Some(json))?;
-        let (mut env, layout) = (game.env, game.layout);
+        let mut env = game.env;
         let actions = env.action_space().cardinality().unwrap_or(0) as usize;
-        let mut agent = DqnAgent::with_layout(cfg, actions, layout)
-            .map_err(|e| LabError::Config(e.to_string()))?;
+        let mut agent = DqnAgent::for_space(cfg, actions, &env.observation_space())?;
         agent.load(dir)?;
         return dqn_episodes(cfg, &mut agent, &mut env, episodes);
     }
@@ -503,9 +501,9 @@ fn dqn_episodes<E: Env<Obs = u8, Action = u32>>(
 
 fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<Report, LabError> {
     let probe = envs::grid_env(&cfg.env)?;
-    let view = probe.observation_space().shape[0];
+    let grid = GridView::of_space(&probe.observation_space(), "IMPALA")?;
     let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
-    let mut learner = Learner::new(cfg, view, actions)?;
+    let mut learner = Learner::new(cfg, grid, actions)?;
     agir_learn::checkpoint::verify_dir(checkpoint)?;
     learner.load_checkpoint(checkpoint)?;
     let net = learner.policy();
@@ -521,9 +519,9 @@ fn eval_impala(cfg: &ImpalaConfig, checkpoint: &Path, episodes: u64) -> Result<R
 
 fn eval_ppo(cfg: &PpoConfig, checkpoint: &Path, episodes: u64) -> Result<Report, LabError> {
     let probe = envs::grid_env(&cfg.env)?;
-    let view = probe.observation_space().shape[0];
+    let grid = GridView::of_space(&probe.observation_space(), "PPO")?;
     let actions = probe.action_space().cardinality().unwrap_or(0) as usize;
-    let net = agir_learn::ppo::load_policy(cfg, checkpoint, view, actions)?;
+    let net = agir_learn::ppo::load_policy(cfg, checkpoint, grid, actions)?;
     let run = Sampled {
         env: &cfg.env,
         rewardless: cfg.rewardless,

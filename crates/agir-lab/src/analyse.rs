@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use agir_learn::atomic::write_atomic;
 use agir_learn::impala::Exploration;
+use agir_learn::nn::GridView;
 use serde::Serialize;
 
 use crate::error::LabError;
@@ -268,7 +269,7 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<Vec<String
     let mut curves = Vec::new();
     let mut env_id: Option<String> = None;
     let mut script: Vec<(u32, bool)> = Vec::new();
-    let (mut view, mut actions_n) = (0, 0);
+    let (mut grid, mut actions_n) = (GridView::MINIGRID, 0);
     for dir in expand(runs)? {
         let config = dir.join("config.toml");
         let text = std::fs::read_to_string(&config).map_err(io(&config))?;
@@ -292,7 +293,7 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<Vec<String
         let fresh = || -> Result<_, LabError> { Ok(crate::envs::grid_env(&cfg.env)?.rewardless()) };
         if script.is_empty() {
             let mut env = fresh()?;
-            view = env.world().view_size;
+            grid = GridView::of_space(&agir_core::Env::observation_space(&env), "the forced path")?;
             actions_n = match agir_core::Env::action_space(&env) {
                 agir_core::ActionSpace::Discrete { n } => n as usize,
                 s => refuse!("{} has a {s} action space, not a discrete one", cfg.env),
@@ -309,14 +310,14 @@ pub fn forced_path(runs: &[PathBuf], out: &Path, seed: u64) -> Result<Vec<String
         }
         let mut method = cfg
             .intrinsic
-            .build(actions_n, view, 0)
+            .build(actions_n, grid, 0)
             .map_err(|e| LabError::Config(e.to_string()))?
             .ok_or_else(|| LabError::Config(format!("{}: no intrinsic reward", dir.display())))?;
         method
             .load_checkpoint(&dir.join("checkpoint"))
             .map_err(|e| LabError::RunDir(format!("{}: {e}", dir.display())))?;
         let actions: Vec<u32> = script.iter().map(|s| s.0).collect();
-        let bonus = bonus_along(method.as_mut(), &mut fresh()?, view, &actions, seed)
+        let bonus = bonus_along(method.as_mut(), &mut fresh()?, grid, &actions, seed)
             .map_err(|e| LabError::Run(e.to_string()))?;
         let beta = f64::from(cfg.intrinsic.coef());
         curves.push((

@@ -5,9 +5,10 @@
 use std::sync::Arc;
 
 use agir_core::seed::splitmix64;
+use agir_core::wrappers::Packed;
 use agir_envs::{EnvSpec, ForbiddenRoomsParams, GridParams, TextGameParams};
 use agir_grid::envs::{AmigoEnv, ForbiddenRooms, GridEnv};
-use agir_learn::dqn::{DqnConfig, ObsLayout, TokenBytes};
+use agir_learn::dqn::DqnConfig;
 use agir_learn::impala::{ImpalaConfig, RunOptions, TrainOutcome};
 use agir_learn::intrinsic::{Amigo, IntrinsicConfig, IntrinsicReward, SharedTeacher};
 use agir_learn::ppo::{PpoConfig, PpoOutcome};
@@ -151,14 +152,11 @@ pub fn train_dqn(
     Ok(agir_learn::dqn::train_agent_on(cfg, &mut env, &mut probe, opts).map(|(o, _)| o)?)
 }
 
-/// A text game ready for DQN: the environment (token observations as the replay's bytes), the
-/// Q-network's observation layout and the game JSON (saved beside a run, so that it can be
-/// evaluated and replayed).
+/// A text game ready for DQN: the environment (its token ids packed as the replay's bytes)
+/// and the game JSON (saved beside a run, so that it can be evaluated and replayed).
 pub struct DqnTextGame {
     /// The environment.
-    pub env: TokenBytes<TextEnv>,
-    /// The observation layout of the Q-network.
-    pub layout: ObsLayout,
+    pub env: Packed<TextEnv>,
     /// The game JSON played.
     pub json: String,
 }
@@ -172,11 +170,8 @@ pub fn dqn_text_game(cfg: &DqnConfig, json: Option<String>) -> Result<DqnTextGam
         None => agir_envs::registry::text_game_json(&p)?,
     };
     let game = agir_envs::registry::text_game_from_json(&p, json)?;
-    let env = TokenBytes::new(game.env)?;
-    let layout = env.layout(game.vocab_len);
     Ok(DqnTextGame {
-        env,
-        layout,
+        env: Packed::new(game.env),
         json: game.json,
     })
 }

@@ -3,7 +3,8 @@
 
 use std::sync::Arc;
 
-use agir_learn::dqn::{train_layout_on, DqnConfig, RunOptions, TokenBytes};
+use agir_core::wrappers::Packed;
+use agir_learn::dqn::{train_agent_on, DqnConfig, RunOptions};
 use agir_text::generate::{generate, GenerateConfig};
 use agir_text::{Game, TextEnv, TextEnvConfig, Vocabulary};
 
@@ -23,7 +24,7 @@ fn config(frontier: bool) -> DqnConfig {
     cfg
 }
 
-fn env(cfg: &DqnConfig) -> TokenBytes<TextEnv> {
+fn env(cfg: &DqnConfig) -> Packed<TextEnv> {
     let t = &cfg.env.text;
     let json = generate(&GenerateConfig {
         world_size: t.world_size,
@@ -42,7 +43,7 @@ fn env(cfg: &DqnConfig) -> TokenBytes<TextEnv> {
         max_steps: cfg.env.max_steps,
         ..TextEnvConfig::default()
     };
-    TokenBytes::new(TextEnv::new(game, vocab, env_cfg).unwrap()).unwrap()
+    Packed::new(TextEnv::new(game, vocab, env_cfg).unwrap())
 }
 
 #[test]
@@ -51,11 +52,8 @@ fn dqn_f_takes_fewer_refused_commands_than_dqn_on_a_text_game() {
     for frontier in [false, true] {
         let cfg = config(frontier);
         let mut e = env(&cfg);
-        let vocab = e.inner().vocabulary().len();
-        let layout = e.layout(vocab);
         let mut probe = e.clone();
-        let (out, _) =
-            train_layout_on(&cfg, &mut e, &mut probe, layout, RunOptions::default()).unwrap();
+        let (out, _) = train_agent_on(&cfg, &mut e, &mut probe, RunOptions::default()).unwrap();
         assert_eq!(out.snapshots[0].q.len(), 46, "the thesis' 46 actions");
         let last = out.curve.last().unwrap().forbidden_per_episode;
         forbidden.push((last, out.eval_forbidden_per_episode()));

@@ -5,7 +5,7 @@
 //! `cargo run --release -p agir-learn --example impala_network_timing [width...]`
 
 use agir_learn::impala::NetworkConfig;
-use agir_learn::nn::{cpu, seeded, to_vec};
+use agir_learn::nn::{cpu, seeded, to_vec, GridView};
 use burn::module::Module;
 use burn::optim::GradientsParams;
 use std::time::Instant;
@@ -33,7 +33,7 @@ fn main() {
             lstm: true,
             ..NetworkConfig::default()
         };
-        let net = seeded(1, |d| cfg.init(7, 7, d));
+        let net = seeded(1, |d| cfg.init(GridView::MINIGRID, 7, d));
         let params = net.num_params();
         let train = cpu(true);
         let mut learner_ms = Vec::new();

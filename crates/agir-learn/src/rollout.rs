@@ -16,7 +16,7 @@ use crate::intrinsic::{
     EpisodicCounts, FullState, IntrinsicLosses, IntrinsicReward, TransitionBatch,
 };
 use crate::nn::LstmState;
-use crate::nn::{cpu, to_vec};
+use crate::nn::{cpu, to_vec, GridView};
 use crate::nn::{CoreState, PolicyNet};
 use crate::TrainError;
 
@@ -486,10 +486,10 @@ pub fn mask_bias(unrolls: &[Unroll], actions: usize, device: &Device) -> Option<
 pub fn score_intrinsic(
     method: &mut dyn IntrinsicReward,
     unrolls: &[Unroll],
-    view: usize,
+    grid: GridView,
 ) -> Result<(Vec<f32>, IntrinsicLosses), TrainError> {
     let t = unrolls.first().map_or(0, |u| u.len);
-    let obs_len = view * view * 3;
+    let obs_len = grid.len();
     let obs: Vec<u8> = unrolls
         .iter()
         .flat_map(|u| u.obs[..t * obs_len].iter().copied())
@@ -511,7 +511,7 @@ pub fn score_intrinsic(
         .flat_map(|u| u.goal_reached.clone())
         .collect();
     let batch = TransitionBatch {
-        view,
+        grid,
         obs: &obs,
         actions: &actions,
         next_obs: &next_obs,
@@ -582,7 +582,7 @@ mod tests {
             width: 16,
             ..NetworkConfig::default()
         };
-        let net = seeded(4, |d| cfg.init(7, 7, d)).valid();
+        let net = seeded(4, |d| cfg.init(GridView::MINIGRID, 7, d)).valid();
         let mut original = Actor::new(make(3), 0, 0, 11, 0).unwrap();
         // Long enough that some episodes end (DoorKey-5x5 times out at 250 steps).
         let (_, before) = original.unroll(&net, 0, 300).unwrap();
@@ -629,7 +629,7 @@ mod tests {
             width: 16,
             ..NetworkConfig::default()
         };
-        let net = seeded(4, |d| cfg.init(7, 7, d)).valid();
+        let net = seeded(4, |d| cfg.init(GridView::MINIGRID, 7, d)).valid();
         let mut actor = Actor::new(envs, 5, 2, 11, 3).unwrap();
         let mut played = Vec::new();
         for version in 0..3 {

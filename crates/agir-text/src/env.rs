@@ -221,7 +221,12 @@ impl Env for TextEnv {
     }
 
     fn observation_space(&self) -> ObservationSpace {
-        ObservationSpace::new(vec![FIELDS.len(), self.cfg.tokens], DType::U32)
+        // Token ids of the game's vocabulary (0 = padding).
+        ObservationSpace::categorical(
+            vec![FIELDS.len(), self.cfg.tokens],
+            DType::U32,
+            self.vocab.len(),
+        )
     }
 
     /// Text games have no randomness: every reset starts the same game; `seed` is unused.

@@ -55,7 +55,13 @@ impl<E: Env> Env for FrameStack<E> {
         let mut shape = Vec::with_capacity(inner.shape.len() + 1);
         shape.push(self.k);
         shape.extend_from_slice(&inner.shape);
-        ObservationSpace::new(shape, inner.dtype)
+        let mut stacked = ObservationSpace::new(shape, inner.dtype);
+        if let [part] = inner.parts.as_slice() {
+            // One part stacks as itself: its name, type and categories stay.
+            stacked.parts[0].name.clone_from(&part.name);
+            stacked.parts[0].categories = part.categories;
+        }
+        stacked
     }
 
     fn reset(&mut self, seed: u64, obs: &mut [E::Obs]) {

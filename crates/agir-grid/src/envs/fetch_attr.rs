@@ -665,6 +665,7 @@ impl Env for FetchAttr {
                 ("mission", &[MISSION_TOKENS]),
             ],
         )
+        .with_categories("mission", VOCABULARY.len())
     }
 
     fn reset(&mut self, seed: u64, obs: &mut [u8]) {

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::config::{DqnConfig, FrontierVariant};
-use super::network::{ObsLayout, QNetwork};
+use super::network::{Input, QNetwork};
 use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::losses::{bce_with_logits, frontier, frontier_batch, huber};
 use crate::nn::{cpu, to_vec};
@@ -87,7 +87,7 @@ impl Memory {
 pub struct DqnAgent {
     cfg: DqnConfig,
     actions: usize,
-    layout: ObsLayout,
+    input: Input,
     frame_len: usize,
     train_device: Device,
     act_device: Device,
@@ -127,21 +127,36 @@ fn clip<M: Module>(cfg: &DqnConfig, module: &M, grads: &mut GradientsParams) {
 
 impl DqnAgent {
     /// An agent for `actions` discrete actions and observations of `frames` stacked
-    /// `view x view x 3` grid frames.
+    /// `view x view x 3` MiniGrid frames.
     pub fn new(
         cfg: &DqnConfig,
         actions: usize,
         frames: usize,
         view: usize,
     ) -> Result<DqnAgent, ReplayError> {
-        DqnAgent::with_layout(cfg, actions, ObsLayout::Grid { frames, view })
+        let input = Input::Grid {
+            frames,
+            view,
+            channels: 3,
+        };
+        DqnAgent::with_input(cfg, actions, input)
     }
 
-    /// An agent for `actions` discrete actions and observations laid out as `layout`.
-    pub fn with_layout(
+    /// An agent for `actions` discrete actions and observations of `space` (see
+    /// [`Input::of_space`] for what it reads).
+    pub fn for_space(
         cfg: &DqnConfig,
         actions: usize,
-        layout: ObsLayout,
+        space: &agir_core::ObservationSpace,
+    ) -> Result<DqnAgent, crate::TrainError> {
+        Ok(DqnAgent::with_input(cfg, actions, Input::of_space(space)?)?)
+    }
+
+    /// An agent for `actions` discrete actions and observations read as `input`.
+    pub fn with_input(
+        cfg: &DqnConfig,
+        actions: usize,
+        input: Input,
     ) -> Result<DqnAgent, ReplayError> {
         let train_device = cpu(true);
         // Both networks drawn now, under the seed lock: burn would draw them at their first
@@ -149,7 +164,7 @@ impl DqnAgent {
         let (q, classifier) = crate::nn::seeded(cfg.seed, |d| {
             let net = |dueling| {
                 crate::nn::materialised(QNetwork::new(
-                    layout,
+                    input,
                     cfg.text_net,
                     cfg.hidden,
                     actions,
@@ -167,11 +182,11 @@ impl DqnAgent {
         });
         let target = q.valid();
         let classifier = classifier.map(|c| (c, classifier_optimizer(cfg)));
-        let frame_len = layout.frame_len();
+        let frame_len = input.frame_len();
         let replay = ReplayConfig {
             capacity: cfg.buffer_size,
             frame_len,
-            frame_stack: layout.frames(),
+            frame_stack: input.frames(),
             n_step: NStep {
                 n: cfg.n_step,
                 gamma: cfg.gamma,
@@ -184,7 +199,7 @@ impl DqnAgent {
         Ok(DqnAgent {
             cfg: cfg.clone(),
             actions,
-            layout,
+            input,
             frame_len,
             act_device: cpu(false),
             train_device,
@@ -237,7 +252,7 @@ impl DqnAgent {
         to_vec(
             self.q
                 .valid()
-                .forward_bytes(obs, 1, self.layout, &self.act_device),
+                .forward_bytes(obs, 1, self.input, &self.act_device),
         )
     }
 
@@ -247,7 +262,7 @@ impl DqnAgent {
         Some(to_vec(sigmoid(c.valid().forward_bytes(
             obs,
             1,
-            self.layout,
+            self.input,
             &self.act_device,
         ))))
     }
@@ -262,7 +277,7 @@ impl DqnAgent {
 
     /// The newest frame of a stacked observation.
     pub fn newest_frame<'a>(&self, obs: &'a [u8]) -> &'a [u8] {
-        &obs[(self.layout.frames() - 1) * self.frame_len..]
+        &obs[(self.input.frames() - 1) * self.frame_len..]
     }
 
     /// One learner step on a sampled batch; `None` until the buffer holds a batch.
@@ -275,7 +290,7 @@ impl DqnAgent {
             .replay()
             .sample_batch(b, self.grad_steps, &mut self.rng, &mut self.batch)
             .ok()?;
-        let layout = self.layout;
+        let input = self.input;
         let (obs, next_obs) = (&self.batch.obs, &self.batch.next_obs);
         let actions = Tensor::<2, Int>::from_data(
             TensorData::new(
@@ -287,12 +302,12 @@ impl DqnAgent {
         // Targets, without gradient: r + discount * Q_target(s', argmax_a Q(s', a)).
         let next_target = self
             .target
-            .forward_bytes(next_obs, b, layout, &self.act_device);
+            .forward_bytes(next_obs, b, input, &self.act_device);
         let next_value = if self.cfg.double {
             let best = self
                 .q
                 .valid()
-                .forward_bytes(next_obs, b, layout, &self.act_device)
+                .forward_bytes(next_obs, b, input, &self.act_device)
                 .argmax(1);
             next_target.gather(1, best)
         } else {
@@ -308,7 +323,7 @@ impl DqnAgent {
             &self.train_device,
         );
 
-        let q_all = self.q.forward_bytes(obs, b, layout, &self.train_device);
+        let q_all = self.q.forward_bytes(obs, b, input, &self.train_device);
         let q_taken = q_all.clone().gather(1, actions.clone()).reshape([b]);
         let delta = q_taken.clone() - targets;
         if matches!(self.buffer, Memory::Prioritized(_)) {
@@ -343,7 +358,7 @@ impl DqnAgent {
                     loss = loss + fr * f.weight;
                 }
                 Some((classifier, c_optim)) => {
-                    let logits_all = classifier.forward_bytes(obs, b, layout, &self.train_device);
+                    let logits_all = classifier.forward_bytes(obs, b, input, &self.train_device);
                     let p_valid = sigmoid(logits_all.clone().detach());
                     let valid = p_valid.greater_elem(f.threshold);
                     let fr = frontier(

@@ -4,16 +4,13 @@
 pub(crate) mod agent;
 mod config;
 mod network;
-mod token_bytes;
 mod train;
 
 pub use agent::{argmax, play_episode, DqnAgent, EpisodeStats, LearnStats, Memory};
 pub use config::{
     DqnConfig, EnvConfig, EpsSchedule, FrontierConfig, FrontierVariant, TextGameConfig,
 };
-pub use network::{token_batch, ObsLayout, QNetwork, TextNetConfig};
-pub use token_bytes::TokenBytes;
+pub use network::{token_batch, Input, QNetwork, TextNetConfig};
 pub use train::{
-    train_agent_on, train_layout_on, train_on, CurvePoint, QSnapshot, RunOptions, TrainOutcome,
-    COLUMNS,
+    train_agent_on, train_on, CurvePoint, QSnapshot, RunOptions, TrainOutcome, COLUMNS,
 };

@@ -11,24 +11,31 @@ use burn::tensor::activation::relu;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
+use agir_core::{DType, Element, ObservationSpace};
+
 use crate::nn::{
     grid_batch, GridEncoder, GridEncoderConfig, QHead, SequenceEncoder, SequenceEncoderConfig,
     GRID_SCALE,
 };
+use crate::TrainError;
 
-/// What the network reads, and how an observation is laid out in the replay's bytes.
+/// What the Q-network reads, read off the observation space (one part, see
+/// [`Input::of_space`]): the encoder it gets, and how one observation lies in the replay's
+/// bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ObsLayout {
-    /// `frames` stacked `view x view x 3` MiniGrid encodings (u8).
+pub enum Input {
+    /// `frames` stacked `view x view x channels` grid encodings (u8): a convolutional encoder.
     Grid {
         /// Stacked frames.
         frames: usize,
         /// Side of the view.
         view: usize,
+        /// Channels of a cell (MiniGrid's 3: type, colour, state).
+        channels: usize,
     },
-    /// `fields` texts of `tokens` token ids each (u16, little-endian, 0 = padding), ids below
-    /// `vocab`.
-    Text {
+    /// `fields` texts of `tokens` token ids each (u32, little-endian in the packed
+    /// observation, 0 = padding), ids below `vocab`: one embedding + LSTM encoder per text.
+    Tokens {
         /// Texts per observation (3: feedback, description, inventory).
         fields: usize,
         /// Tokens per text.
@@ -38,20 +45,72 @@ pub enum ObsLayout {
     },
 }
 
-impl ObsLayout {
+impl Input {
+    /// What a Q-network reads from observations of `space`: a byte buffer (a grid
+    /// environment's, or any environment's through [`agir_core::wrappers::Packed`]) of one
+    /// part, either grid frames (u8 `[frames, V, V, C]` or `[V, V, C]`) or token fields
+    /// (u32 `[fields, tokens]` with its vocabulary size as `categories`).
+    pub fn of_space(space: &ObservationSpace) -> Result<Input, TrainError> {
+        let fail = |why: String| Err(TrainError::Env(format!("DQN cannot read {space}: {why}")));
+        if space.dtype != DType::U8 {
+            return fail(
+                "its replay stores observations as bytes; wrap the environment in \
+                 agir_core::wrappers::Packed"
+                    .into(),
+            );
+        }
+        let part = match space.parts.as_slice() {
+            [part] => part,
+            parts => {
+                let names: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
+                return fail(format!(
+                    "it reads observations of one part, these have {} ({}); FetchAttr's image \
+                     and mission are read by HIGhER's goal network",
+                    names.len(),
+                    names.join(", ")
+                ));
+            }
+        };
+        match (part.dtype, part.shape.as_slice(), part.categories) {
+            (DType::U8, &[frames, v, w, channels], _) if v == w => Ok(Input::Grid {
+                frames,
+                view: v,
+                channels,
+            }),
+            (DType::U8, &[v, w, channels], _) if v == w => Ok(Input::Grid {
+                frames: 1,
+                view: v,
+                channels,
+            }),
+            (DType::U32, &[fields, tokens], Some(vocab)) => Ok(Input::Tokens {
+                fields,
+                tokens,
+                vocab,
+            }),
+            (DType::U32, &[_, _], None) => {
+                fail("token fields need their vocabulary size (the part's `categories`)".into())
+            }
+            _ => fail(
+                "it reads grid frames (u8 [frames, V, V, C] or [V, V, C]) or token fields \
+                 (u32 [fields, tokens])"
+                    .into(),
+            ),
+        }
+    }
+
     /// Frames the replay stacks into one observation (text observations are not stacked).
     pub fn frames(&self) -> usize {
         match *self {
-            ObsLayout::Grid { frames, .. } => frames,
-            ObsLayout::Text { .. } => 1,
+            Input::Grid { frames, .. } => frames,
+            Input::Tokens { .. } => 1,
         }
     }
 
     /// Bytes of one stored frame.
     pub fn frame_len(&self) -> usize {
         match *self {
-            ObsLayout::Grid { view, .. } => view * view * 3,
-            ObsLayout::Text { fields, tokens, .. } => fields * tokens * 2,
+            Input::Grid { view, channels, .. } => view * view * channels,
+            Input::Tokens { fields, tokens, .. } => fields * tokens * DType::U32.size(),
         }
     }
 }
@@ -85,24 +144,28 @@ pub struct QNetwork {
 }
 
 impl QNetwork {
-    /// A network reading `layout` with a hidden layer of `hidden` units and `actions` outputs.
+    /// A network reading `input` with a hidden layer of `hidden` units and `actions` outputs.
     pub fn new(
-        layout: ObsLayout,
+        input: Input,
         text: TextNetConfig,
         hidden: usize,
         actions: usize,
         dueling: bool,
         device: &Device,
     ) -> QNetwork {
-        let (encoder, texts, features) = match layout {
-            ObsLayout::Grid { frames, view } => {
+        let (encoder, texts, features) = match input {
+            Input::Grid {
+                frames,
+                view,
+                channels,
+            } => {
                 let enc = GridEncoderConfig {
-                    channels: 3 * frames,
+                    channels: channels * frames,
                     view,
                 };
                 (Some(enc.init(device)), Vec::new(), enc.output_dim())
             }
-            ObsLayout::Text { fields, vocab, .. } => {
+            Input::Tokens { fields, vocab, .. } => {
                 let enc = SequenceEncoderConfig {
                     vocab,
                     embed: text.embed,
@@ -121,7 +184,7 @@ impl QNetwork {
         }
     }
 
-    /// `[B, 3k, V, V]` grid observations to `[B, actions]`.
+    /// `[B, C k, V, V]` grid observations to `[B, actions]`.
     ///
     /// # Panics
     /// On a network built for text observations (use [`QNetwork::forward_bytes`], which
@@ -147,26 +210,30 @@ impl QNetwork {
         self.head.forward(relu(self.hidden.forward(x)))
     }
 
-    /// A batch of `batch` observations stored as `layout` bytes to `[B, actions]`.
+    /// A batch of `batch` observations stored as `input` bytes to `[B, actions]`.
     pub fn forward_bytes(
         &self,
         obs: &[u8],
         batch: usize,
-        layout: ObsLayout,
+        input: Input,
         device: &Device,
     ) -> Tensor<2> {
-        match layout {
-            ObsLayout::Grid { frames, view } => {
-                self.forward(grid_batch(obs, batch, frames, view, GRID_SCALE, device))
-            }
-            ObsLayout::Text { fields, tokens, .. } => {
+        match input {
+            Input::Grid {
+                frames,
+                view,
+                channels,
+            } => self.forward(grid_batch(
+                obs, batch, frames, view, channels, GRID_SCALE, device,
+            )),
+            Input::Tokens { fields, tokens, .. } => {
                 self.forward_text(token_batch(obs, batch, fields, tokens, device))
             }
         }
     }
 }
 
-/// Splits a batch of text observations (`[B, fields, tokens]` u16 little-endian) into one
+/// Splits a batch of text observations (`[B, fields, tokens]` u32 little-endian) into one
 /// `[B, T_f]` id tensor per field, where `T_f` is the longest text of the field in the batch:
 /// trailing padding is cut (the encoders skip padding, so the values are the same, and short
 /// texts such as the inventory cost a few LSTM steps instead of `tokens`).
@@ -177,10 +244,11 @@ pub fn token_batch(
     tokens: usize,
     device: &Device,
 ) -> Vec<Tensor<2, Int>> {
-    debug_assert_eq!(obs.len(), batch * fields * tokens * 2);
+    let size = DType::U32.size();
+    debug_assert_eq!(obs.len(), batch * fields * tokens * size);
     let id = |b: usize, f: usize, t: usize| {
-        let at = ((b * fields + f) * tokens + t) * 2;
-        u16::from_le_bytes([obs[at], obs[at + 1]])
+        let at = ((b * fields + f) * tokens + t) * size;
+        u32::get_le(&obs[at..at + size])
     };
     (0..fields)
         .map(|f| {
@@ -208,7 +276,7 @@ mod tests {
     use super::*;
     use crate::nn::{cpu, to_vec};
 
-    fn text_obs(fields: &[&[u16]], tokens: usize) -> Vec<u8> {
+    fn text_obs(fields: &[&[u32]], tokens: usize) -> Vec<u8> {
         let mut out = Vec::new();
         for f in fields {
             for t in 0..tokens {
@@ -222,7 +290,7 @@ mod tests {
     fn text_network_reads_each_field_and_skips_padding() {
         let dev = cpu(false);
         dev.seed(1);
-        let layout = ObsLayout::Text {
+        let layout = Input::Tokens {
             fields: 3,
             tokens: 6,
             vocab: 20,
@@ -253,14 +321,44 @@ mod tests {
     }
 
     #[test]
-    fn layouts_size_the_replay_frames() {
-        let g = ObsLayout::Grid { frames: 3, view: 7 };
+    fn the_input_is_read_off_the_space() {
+        let stacked = ObservationSpace::new(vec![3, 7, 7, 3], DType::U8);
+        let g = Input::of_space(&stacked).unwrap();
+        assert_eq!(
+            g,
+            Input::Grid {
+                frames: 3,
+                view: 7,
+                channels: 3
+            }
+        );
         assert_eq!((g.frames(), g.frame_len()), (3, 147));
-        let t = ObsLayout::Text {
-            fields: 3,
-            tokens: 64,
-            vocab: 500,
-        };
-        assert_eq!((t.frames(), t.frame_len()), (1, 384));
+        let four = Input::of_space(&ObservationSpace::new(vec![5, 5, 4], DType::U8)).unwrap();
+        assert_eq!((four.frames(), four.frame_len()), (1, 100));
+        let text = ObservationSpace::categorical(vec![3, 64], DType::U32, 500);
+        let t = Input::of_space(&text.packed()).unwrap();
+        assert_eq!((t.frames(), t.frame_len()), (1, 768));
+        assert_eq!(
+            t,
+            Input::Tokens {
+                fields: 3,
+                tokens: 64,
+                vocab: 500
+            }
+        );
+        // What it cannot read says why and what to do.
+        let err = |s: &ObservationSpace| Input::of_space(s).unwrap_err().to_string();
+        assert!(err(&text).contains("wrappers::Packed"), "{}", err(&text));
+        let untyped = ObservationSpace::new(vec![3, 64], DType::U32).packed();
+        assert!(
+            err(&untyped).contains("vocabulary size"),
+            "{}",
+            err(&untyped)
+        );
+        let fetch =
+            ObservationSpace::with_parts(DType::U8, &[("image", &[7, 7, 4]), ("mission", &[10])]);
+        assert!(err(&fetch).contains("image, mission"), "{}", err(&fetch));
+        let flat = ObservationSpace::new(vec![12], DType::U8);
+        assert!(err(&flat).contains("grid frames"), "{}", err(&flat));
     }
 }

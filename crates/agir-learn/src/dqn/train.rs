@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::agent::{play_episode, DqnAgent, EpisodeStats, LearnStats};
 use super::config::DqnConfig;
-use super::network::ObsLayout;
+use super::network::Input;
 use crate::checkpoint::Checkpoint;
 use crate::metrics::MetricsWriter;
 use crate::progress::{Progress, ProgressMode};
@@ -131,45 +131,19 @@ pub fn train_on<E: Env<Obs = u8, Action = u32>>(
     train_agent_on(cfg, env, probe_env, opts).map(|(o, _)| o)
 }
 
-/// [`train_on`], also returning the trained agent.
+/// [`train_on`], also returning the trained agent. The Q-network reads what the observation
+/// space holds ([`super::Input::of_space`]): stacked grid frames, or the token fields of a text
+/// game packed as bytes ([`agir_core::wrappers::Packed`]).
 pub fn train_agent_on<E: Env<Obs = u8, Action = u32>>(
     cfg: &DqnConfig,
     env: &mut E,
     probe_env: &mut E,
     opts: RunOptions<'_>,
 ) -> Result<(TrainOutcome, DqnAgent), TrainError> {
-    let layout = match env.observation_space().shape.as_slice() {
-        [k, v, w, 3] if v == w => ObsLayout::Grid {
-            frames: *k,
-            view: *v,
-        },
-        s => {
-            return Err(TrainError::Env(format!(
-                "DQN needs [frames, V, V, 3] grid observations, got {s:?}; for other \
-                 observations call train_layout_on with their layout"
-            )))
-        }
-    };
-    train_layout_on(cfg, env, probe_env, layout, opts)
-}
-
-/// [`train_agent_on`] for observations laid out as `layout` (e.g. token ids of text games).
-pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
-    cfg: &DqnConfig,
-    env: &mut E,
-    probe_env: &mut E,
-    layout: ObsLayout,
-    opts: RunOptions<'_>,
-) -> Result<(TrainOutcome, DqnAgent), TrainError> {
     let (run_dir, progress) = (opts.run_dir, opts.progress);
     cfg.validate()?;
     let space = env.observation_space();
-    if space.len() != layout.frames() * layout.frame_len() {
-        return Err(TrainError::Env(format!(
-            "observations of {} bytes do not match the layout {layout:?}",
-            space.len()
-        )));
-    }
+    let input = Input::of_space(&space)?;
     let actions = match env.action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
         s => {
@@ -178,7 +152,7 @@ pub fn train_layout_on<E: Env<Obs = u8, Action = u32>>(
             )))
         }
     };
-    let mut agent = DqnAgent::with_layout(cfg, actions, layout)?;
+    let mut agent = DqnAgent::with_input(cfg, actions, input)?;
     let checkpoint_dir = run_dir.map(|d| d.join("checkpoint"));
     let resumed: Option<LoopState> = match (&checkpoint_dir, opts.resume) {
         (Some(c), true) if c.join("loop.json").exists() => {

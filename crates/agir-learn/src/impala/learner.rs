@@ -22,7 +22,7 @@ use super::config::{ImpalaConfig, LossReduction, RewardClip};
 use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::intrinsic::IntrinsicReward;
 use crate::nn::PolicyNet;
-use crate::nn::{cpu, seeded, to_vec};
+use crate::nn::{cpu, seeded, to_vec, GridView};
 use crate::optim::clip_global_norm;
 use crate::returns::{vtrace, VtraceClip};
 use crate::rollout::{mask_bias, score_intrinsic, stack_states, Unroll};
@@ -65,14 +65,14 @@ pub struct Learner {
 }
 
 impl Learner {
-    /// A learner for `actions` actions and `view x view x 3` views, initialised from the run
+    /// A learner for `actions` actions and `grid` views, initialised from the run
     /// seed.
-    pub fn new(cfg: &ImpalaConfig, view: usize, actions: usize) -> Result<Learner, TrainError> {
+    pub fn new(cfg: &ImpalaConfig, grid: GridView, actions: usize) -> Result<Learner, TrainError> {
         cfg.validate()?;
-        let net = seeded(cfg.seed, |d| cfg.network.init(view, actions, d));
+        let net = seeded(cfg.seed, |d| cfg.network.init(grid, actions, d));
         let intrinsic =
             cfg.intrinsic
-                .build(actions, view, agir_core::seed::splitmix64(cfg.seed ^ 0x1A7))?;
+                .build(actions, grid, agir_core::seed::splitmix64(cfg.seed ^ 0x1A7))?;
         Ok(Learner {
             cfg: cfg.clone(),
             net,
@@ -126,7 +126,7 @@ impl Learner {
                 unrolls.iter().map(|u| u.len).collect::<Vec<_>>()
             )));
         }
-        let view = self.net.view();
+        let grid = self.net.grid();
         let mut stats = LearnStats {
             policy_lag: unrolls
                 .iter()
@@ -139,7 +139,7 @@ impl Learner {
         // Intrinsic rewards on the B x T transitions, env-major.
         let mut bonus = vec![0.0f32; b * t];
         if let Some(m) = self.intrinsic.as_mut() {
-            let (r, l) = score_intrinsic(m.as_mut(), unrolls, view)?;
+            let (r, l) = score_intrinsic(m.as_mut(), unrolls, grid)?;
             bonus = r;
             stats.intrinsic_forward = l.forward;
             stats.intrinsic_inverse = l.inverse;

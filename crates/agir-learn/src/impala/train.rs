@@ -31,7 +31,7 @@ use super::learner::{LearnStats, Learner};
 use crate::checkpoint::{write_json, Checkpoint, CheckpointError};
 use crate::intrinsic::IntrinsicReward;
 use crate::metrics::MetricsWriter;
-use crate::nn::PolicyNet;
+use crate::nn::{GridView, PolicyNet};
 use crate::progress::Progress;
 use crate::rollout::{Actor, ActorState, EpisodeStats, Tally, Unroll, Visits};
 use crate::TrainError;
@@ -229,14 +229,7 @@ where
 {
     cfg.validate()?;
     let probe = make_env(0).map_err(TrainError::env)?;
-    let view = match probe.observation_space().shape.as_slice() {
-        [v, w, 3] if v == w => *v,
-        s => {
-            return Err(TrainError::Env(format!(
-                "IMPALA needs [V, V, 3] grid views, got {s:?}"
-            )))
-        }
-    };
+    let grid = GridView::of_space(&probe.observation_space(), "IMPALA")?;
     let actions = match probe.action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
         s => {
@@ -245,7 +238,7 @@ where
             )))
         }
     };
-    let mut learner = Learner::new(cfg, view, actions)?;
+    let mut learner = Learner::new(cfg, grid, actions)?;
     if let Some(m) = method {
         learner.set_intrinsic(m);
     }

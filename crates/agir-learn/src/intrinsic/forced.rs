@@ -4,6 +4,8 @@
 
 use agir_core::{Env, FullState};
 
+use crate::nn::GridView;
+
 use super::{EpisodicCounts, IntrinsicError, IntrinsicReward, TransitionBatch};
 
 /// The unscaled bonus `method` pays at each step of a forced path, fed one transition at a
@@ -11,7 +13,7 @@ use super::{EpisodicCounts, IntrinsicError, IntrinsicReward, TransitionBatch};
 pub fn bonus_along<E>(
     method: &mut dyn IntrinsicReward,
     env: &mut E,
-    view: usize,
+    grid: GridView,
     path: &[u32],
     seed: u64,
 ) -> Result<Vec<f32>, IntrinsicError>
@@ -31,7 +33,7 @@ where
         let key = env.state_key();
         let n = counts.visit(key);
         let batch = TransitionBatch {
-            view,
+            grid,
             obs: &before,
             actions: &[a],
             next_obs: &obs,
@@ -76,7 +78,7 @@ mod tests {
         let history = crate::intrinsic::tests::Owned::new(&seen, &worked, &keys, &vec![1; 60]);
         d.rewards(&history.batch()).unwrap();
         let mut fresh = agir_grid::envs::make("MiniGrid-DoorKey-5x5-v0").unwrap();
-        let bonus = bonus_along(&mut d, &mut fresh, 7, &actions, 3).unwrap();
+        let bonus = bonus_along(&mut d, &mut fresh, GridView::MINIGRID, &actions, 3).unwrap();
         assert_eq!(bonus.len(), actions.len());
         for (b, s) in bonus.iter().zip(&steps) {
             if !s.effective {

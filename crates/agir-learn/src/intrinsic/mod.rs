@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::checkpoint::Checkpoint;
+use crate::nn::GridView;
 
 pub use amigo::{Amigo, AmigoConfig, SharedTeacher};
 pub use count::{Count, CountConfig};
@@ -68,18 +69,18 @@ pub enum IntrinsicError {
     Config(String),
 }
 
-/// `N` transitions `(s_t, a_t, s_{t+1})`, field by field. Observations are MiniGrid's
-/// egocentric views, `[N, V, V, 3]` u8; `next_obs` of the step that ends an episode is that
+/// `N` transitions `(s_t, a_t, s_{t+1})`, field by field. Observations are grid views,
+/// `[N, V, V, C]` u8 (MiniGrid's egocentric 7 x 7 x 3); `next_obs` of the step that ends an episode is that
 /// episode's last observation (not the first of the next one).
 #[derive(Clone, Copy, Debug)]
 pub struct TransitionBatch<'a> {
-    /// Side of the egocentric view (7 for MiniGrid).
-    pub view: usize,
-    /// `s_t`, `[N, V, V, 3]`.
+    /// The views (MiniGrid's 7 x 7 x 3).
+    pub grid: GridView,
+    /// `s_t`, `[N, V, V, C]`.
     pub obs: &'a [u8],
     /// `a_t`, `[N]`.
     pub actions: &'a [u32],
-    /// `s_{t+1}`, `[N, V, V, 3]`.
+    /// `s_{t+1}`, `[N, V, V, C]`.
     pub next_obs: &'a [u8],
     /// The environment's `effective` feedback: the full state changed, `s_{t+1} != s_t`.
     pub effective: &'a [bool],
@@ -119,7 +120,7 @@ impl TransitionBatch<'_> {
 
     /// Bytes of one observation.
     pub fn obs_len(&self) -> usize {
-        self.view * self.view * 3
+        self.grid.len()
     }
 
     /// Checks that every field has one entry per transition.
@@ -144,7 +145,7 @@ impl TransitionBatch<'_> {
                 self.unrolls
             )));
         }
-        let per_obs = "transitions x view x view x 3";
+        let per_obs = "transitions x view x view x channels";
         shape("obs", self.obs.len(), n * self.obs_len(), per_obs)?;
         shape("next_obs", self.next_obs.len(), n * self.obs_len(), per_obs)?;
         shape("effective", self.effective.len(), n, "one per action")?;
@@ -260,12 +261,12 @@ impl IntrinsicConfig {
         }
     }
 
-    /// The method for `actions` discrete actions and `view x view x 3` observations, its
+    /// The method for `actions` discrete actions and `grid` views, its
     /// networks (if any) initialised from `seed`; `None` for [`IntrinsicConfig::None`].
     pub fn build(
         &self,
         actions: usize,
-        view: usize,
+        grid: GridView,
         seed: u64,
     ) -> Result<Option<Box<dyn IntrinsicReward>>, IntrinsicError> {
         self.validate()?;
@@ -273,8 +274,8 @@ impl IntrinsicConfig {
             IntrinsicConfig::None => None,
             IntrinsicConfig::Dowham(c) => Some(Box::new(Dowham::new(c.clone(), actions)?)),
             IntrinsicConfig::Count(_) => Some(Box::new(Count::new())),
-            IntrinsicConfig::Rnd(c) => Some(Box::new(Rnd::new(c.clone(), view, seed)?)),
-            IntrinsicConfig::Ride(c) => Some(Box::new(Ride::new(c.clone(), actions, view, seed)?)),
+            IntrinsicConfig::Rnd(c) => Some(Box::new(Rnd::new(c.clone(), grid, seed)?)),
+            IntrinsicConfig::Ride(c) => Some(Box::new(Ride::new(c.clone(), actions, grid, seed)?)),
             IntrinsicConfig::Amigo(c) => {
                 Some(Box::new(Amigo::new(SharedTeacher::new(c.clone(), seed)?)))
             }
@@ -337,7 +338,7 @@ pub(crate) mod tests {
 
         pub fn batch(&self) -> TransitionBatch<'_> {
             TransitionBatch {
-                view: 7,
+                grid: GridView::MINIGRID,
                 obs: &self.obs,
                 actions: &self.actions,
                 next_obs: &self.next_obs,

@@ -6,11 +6,11 @@ use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor};
 
-use crate::nn::{grid_batch, MinigridConv, MinigridConvConfig, EMBEDDING_SCALE};
+use crate::nn::{grid_batch, GridView, MinigridConv, MinigridConvConfig, EMBEDDING_SCALE};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig};
 
 /// The RIDE/TorchBeast conv torso, then linear layers where the view needs them (ReLU
-/// between them): a 7x7x3 view to an embedding.
+/// between them): a grid view (MiniGrid's 7x7x3) to an embedding.
 #[derive(Module, Debug)]
 pub(crate) struct ObsNet {
     conv: MinigridConv,
@@ -19,13 +19,14 @@ pub(crate) struct ObsNet {
 
 impl ObsNet {
     /// RIDE's `MinigridStateEmbeddingNet`, the embedding of its RIDE and RND models: three
-    /// `[conv 3x3 stride 2, ELU]` layers of 32, 32 and `out` channels over a `view x view x 3`
+    /// `[conv 3x3 stride 2, ELU]` layers of 32, 32 and `out` channels over a `grid`
     /// view scaled by 1/255 (a 7x7 view ends 1x1, so the embedding is the last layer's `out`
     /// channels; a larger view is flattened through a linear layer to `out`), initialised
     /// orthogonally with ReLU's gain and zero biases, as its `models.py`.
-    pub(crate) fn state_embedding(view: usize, out: usize, device: &Device) -> ObsNet {
+    pub(crate) fn state_embedding(grid: GridView, out: usize, device: &Device) -> ObsNet {
         let conv_cfg = MinigridConvConfig {
-            view,
+            view: grid.view,
+            channels: grid.channels,
             last_filters: Some(out),
             ..MinigridConvConfig::default()
         };
@@ -40,17 +41,23 @@ impl ObsNet {
         crate::nn::init::orthogonal(net, crate::nn::init::RELU_GAIN)
     }
 
-    /// `n` views (u8, `[n, V, V, 3]`) to `[n, out]`.
+    /// `n` views (u8, `[n, V, V, C]`) to `[n, out]`.
     pub(crate) fn forward_bytes(
         &self,
         obs: &[u8],
         n: usize,
-        view: usize,
+        grid: GridView,
         device: &Device,
     ) -> Tensor<2> {
-        let mut x = self
-            .conv
-            .forward(grid_batch(obs, n, 1, view, EMBEDDING_SCALE, device));
+        let mut x = self.conv.forward(grid_batch(
+            obs,
+            n,
+            1,
+            grid.view,
+            grid.channels,
+            EMBEDDING_SCALE,
+            device,
+        ));
         let last = self.fcs.len().saturating_sub(1);
         for (i, l) in self.fcs.iter().enumerate() {
             x = l.forward(x);

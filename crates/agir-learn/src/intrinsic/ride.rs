@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use super::nets::{self, ObsNet};
 use super::{IntrinsicError, IntrinsicLosses, IntrinsicReward, TransitionBatch};
 use crate::checkpoint::{Checkpoint, CheckpointError};
-use crate::nn::{cpu, seeded, to_vec, Mlp, MlpConfig};
+use crate::nn::{cpu, seeded, to_vec, GridView, Mlp, MlpConfig};
 use crate::optim::clip_global_norm;
 
 /// RIDE's settings.
@@ -99,7 +99,7 @@ pub struct RideModels {
 pub struct Ride {
     cfg: RideConfig,
     actions: usize,
-    view: usize,
+    grid: GridView,
     models: RideModels,
     optim: ModuleOptimizer,
     train_device: Device,
@@ -107,11 +107,11 @@ pub struct Ride {
 }
 
 impl Ride {
-    /// The models initialised from `seed`, for `actions` actions and `view x view x 3` views.
+    /// The models initialised from `seed`, for `actions` actions and `grid` views.
     pub fn new(
         cfg: RideConfig,
         actions: usize,
-        view: usize,
+        grid: GridView,
         seed: u64,
     ) -> Result<Ride, IntrinsicError> {
         cfg.validate()?;
@@ -121,7 +121,7 @@ impl Ride {
         let gain = crate::nn::init::RELU_GAIN;
         let models = seeded(seed, |d| {
             crate::nn::materialised(RideModels {
-                embedding: ObsNet::state_embedding(view, e, d),
+                embedding: ObsNet::state_embedding(grid, e, d),
                 forward_model: MlpConfig {
                     sizes: vec![e + actions, h, e],
                 }
@@ -137,7 +137,7 @@ impl Ride {
         Ok(Ride {
             cfg,
             actions,
-            view,
+            grid,
             models,
             optim: nets::optimizer(),
             train_device: cpu(true),
@@ -160,8 +160,8 @@ impl Ride {
         let n = batch.len();
         let d = &self.infer_device;
         let phi = self.models.embedding.valid();
-        let now = phi.forward_bytes(batch.obs, n, self.view, d);
-        let next = phi.forward_bytes(batch.next_obs, n, self.view, d);
+        let now = phi.forward_bytes(batch.obs, n, self.grid, d);
+        let next = phi.forward_bytes(batch.next_obs, n, self.grid, d);
         to_vec((next - now).powf_scalar(2.0).sum_dim(1).sqrt())
     }
 }
@@ -193,8 +193,8 @@ impl IntrinsicReward for Ride {
         let n = batch.len();
         let d = &self.train_device;
         let m = &self.models;
-        let now = m.embedding.forward_bytes(batch.obs, n, self.view, d);
-        let next = m.embedding.forward_bytes(batch.next_obs, n, self.view, d);
+        let now = m.embedding.forward_bytes(batch.obs, n, self.grid, d);
+        let next = m.embedding.forward_bytes(batch.next_obs, n, self.grid, d);
         let mut onehot = vec![0.0f32; n * self.actions];
         for (i, &a) in batch.actions.iter().enumerate() {
             onehot[i * self.actions + a as usize] = 1.0;
@@ -271,7 +271,7 @@ mod tests {
 
     #[test]
     fn bonus_is_zero_when_the_embedding_does_not_move() {
-        let mut m = Ride::new(RideConfig::default(), 7, 7, 1).unwrap();
+        let mut m = Ride::new(RideConfig::default(), 7, GridView::MINIGRID, 1).unwrap();
         let mut o = varied();
         o.next_obs = o.obs.clone();
         let r = m.rewards(&o.batch()).unwrap();
@@ -280,7 +280,7 @@ mod tests {
 
     #[test]
     fn bonus_is_discounted_by_the_episodic_count() {
-        let mut m = Ride::new(RideConfig::default(), 7, 7, 1).unwrap();
+        let mut m = Ride::new(RideConfig::default(), 7, GridView::MINIGRID, 1).unwrap();
         let mut o = varied();
         // Same transition twice, second time the fourth visit of s_{t+1}.
         o.obs = [
@@ -306,7 +306,7 @@ mod tests {
             lr: 1e-3,
             ..RideConfig::default()
         };
-        let mut m = Ride::new(cfg, 7, 7, 2).unwrap();
+        let mut m = Ride::new(cfg, 7, GridView::MINIGRID, 2).unwrap();
         let o = varied();
         let first = m.update(&o.batch()).unwrap();
         let mut last = first;
@@ -367,7 +367,7 @@ mod tests {
             forward_coef: 0.0,
             ..RideConfig::default()
         };
-        let mut ride = Ride::new(cfg, 7, 7, 0).unwrap();
+        let mut ride = Ride::new(cfg, 7, GridView::MINIGRID, 0).unwrap();
         let (unrolls, len) = (8, 50);
         let pool: Vec<Owned> = (0..4).map(|s| multiroom(unrolls, len, s)).collect();
         let held_out = multiroom(unrolls, len, 99);
@@ -410,7 +410,7 @@ mod tests {
             lr: env("LR", 1e-4),
             ..RideConfig::default()
         };
-        let mut ride = Ride::new(cfg, 7, 7, 0).unwrap();
+        let mut ride = Ride::new(cfg, 7, GridView::MINIGRID, 0).unwrap();
         let (unrolls, len) = (8, 50);
         let pool: Vec<Owned> = (0..4).map(|s| multiroom(unrolls, len, s)).collect();
         if let Ok(path) = std::env::var("DUMP") {

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::nets::{self, ObsNet, RunningStats};
 use super::{IntrinsicError, IntrinsicLosses, IntrinsicReward, TransitionBatch};
 use crate::checkpoint::{Checkpoint, CheckpointError};
-use crate::nn::{cpu, seeded, to_vec};
+use crate::nn::{cpu, seeded, to_vec, GridView};
 
 /// RND's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,7 +76,7 @@ impl RndConfig {
 /// RND: the fixed target, the trained predictor and the bonus statistics.
 pub struct Rnd {
     cfg: RndConfig,
-    view: usize,
+    grid: GridView,
     target: ObsNet,
     predictor: ObsNet,
     optim: ModuleOptimizer,
@@ -86,21 +86,21 @@ pub struct Rnd {
 }
 
 impl Rnd {
-    /// Both networks initialised from `seed`, for `view x view x 3` observations.
-    pub fn new(cfg: RndConfig, view: usize, seed: u64) -> Result<Rnd, IntrinsicError> {
+    /// Both networks initialised from `seed`, for `grid` views.
+    pub fn new(cfg: RndConfig, grid: GridView, seed: u64) -> Result<Rnd, IntrinsicError> {
         cfg.validate()?;
         let train_device = cpu(true);
         let infer_device = cpu(false);
         // The target never trains: it lives on the device without autodiff.
         let (target, predictor) = seeded(seed, |d| {
             (
-                crate::nn::materialised(ObsNet::state_embedding(view, cfg.embed, d)).valid(),
-                crate::nn::materialised(ObsNet::state_embedding(view, cfg.embed, d)),
+                crate::nn::materialised(ObsNet::state_embedding(grid, cfg.embed, d)).valid(),
+                crate::nn::materialised(ObsNet::state_embedding(grid, cfg.embed, d)),
             )
         });
         Ok(Rnd {
             cfg,
-            view,
+            grid,
             target,
             predictor,
             optim: nets::optimizer(),
@@ -114,11 +114,11 @@ impl Rnd {
     pub fn prediction_errors(&self, batch: &TransitionBatch<'_>) -> Vec<f32> {
         let n = batch.len();
         let d = &self.infer_device;
-        let t = self.target.forward_bytes(batch.next_obs, n, self.view, d);
+        let t = self.target.forward_bytes(batch.next_obs, n, self.grid, d);
         let p = self
             .predictor
             .valid()
-            .forward_bytes(batch.next_obs, n, self.view, d);
+            .forward_bytes(batch.next_obs, n, self.grid, d);
         to_vec((p - t).powf_scalar(2.0).sum_dim(1).sqrt())
     }
 }
@@ -150,11 +150,11 @@ impl IntrinsicReward for Rnd {
         let n = batch.len();
         let target = self
             .target
-            .forward_bytes(batch.next_obs, n, self.view, &self.infer_device);
+            .forward_bytes(batch.next_obs, n, self.grid, &self.infer_device);
         let target = burn::tensor::Tensor::from_data(target.into_data(), &self.train_device);
         let pred = self
             .predictor
-            .forward_bytes(batch.next_obs, n, self.view, &self.train_device);
+            .forward_bytes(batch.next_obs, n, self.grid, &self.train_device);
         // RIDE's rnd.py trains the predictor on the L2 norm of its error (unsquared, as the
         // forward model of RIDE); the 1e-12 keeps the gradient finite at an exact match.
         let loss = (pred - target)
@@ -216,7 +216,7 @@ mod tests {
             normalise: false,
             ..RndConfig::default()
         };
-        let mut m = Rnd::new(cfg, 7, 3).unwrap();
+        let mut m = Rnd::new(cfg, GridView::MINIGRID, 3).unwrap();
         let o = fixed_batch();
         let before = m.rewards(&o.batch()).unwrap()[0];
         let first = m.update(&o.batch()).unwrap().forward.unwrap();
@@ -232,10 +232,10 @@ mod tests {
     #[test]
     fn same_seed_same_bonus() {
         let o = fixed_batch();
-        let a = Rnd::new(RndConfig::default(), 7, 9)
+        let a = Rnd::new(RndConfig::default(), GridView::MINIGRID, 9)
             .unwrap()
             .prediction_errors(&o.batch());
-        let b = Rnd::new(RndConfig::default(), 7, 9)
+        let b = Rnd::new(RndConfig::default(), GridView::MINIGRID, 9)
             .unwrap()
             .prediction_errors(&o.batch());
         assert_eq!(a, b);

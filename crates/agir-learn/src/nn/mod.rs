@@ -43,19 +43,71 @@ pub const GRID_SCALE: f32 = 1.0 / 10.0;
 /// and its RND nets divide the integer encodings by 255, which their betas were tuned with).
 pub const EMBEDDING_SCALE: f32 = 1.0 / 255.0;
 
-/// Converts a batch of stacked MiniGrid observations `[B, k, V, V, 3]` (u8, `[x][y][channel]`
-/// as MiniGrid encodes them) into a `[B, 3k, V, V]` float tensor: frame-major channels, each
-/// value times `scale`. The floats are written once, straight into the buffer the tensor owns.
+/// The image an image-reading network takes: a square `view x view` grid of `channels` u8
+/// codes per cell (`[x][y][channel]`; MiniGrid's egocentric view is 7 x 7 x 3), read off the
+/// observation space by [`GridView::of_space`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GridView {
+    /// Side of the view.
+    pub view: usize,
+    /// Codes per cell.
+    pub channels: usize,
+}
+
+impl GridView {
+    /// MiniGrid's egocentric view: 7 x 7 cells of (type, colour, state).
+    pub const MINIGRID: GridView = GridView {
+        view: 7,
+        channels: 3,
+    };
+
+    /// The view of `space`, an observation of one u8 part `[V, V, C]`; `who` (an algorithm's
+    /// name) says in the error which reader could not take another space.
+    pub fn of_space(
+        space: &agir_core::ObservationSpace,
+        who: &str,
+    ) -> Result<GridView, crate::TrainError> {
+        match space.parts.as_slice() {
+            [p] if p.dtype == agir_core::DType::U8 => match p.shape.as_slice() {
+                &[v, w, channels] if v == w && v > 0 && channels > 0 => {
+                    Ok(GridView { view: v, channels })
+                }
+                _ => Err(crate::TrainError::Env(format!(
+                    "{who} reads square grid views (u8 [V, V, C]), got {space}"
+                ))),
+            },
+            _ => Err(crate::TrainError::Env(format!(
+                "{who} reads square grid views (u8 [V, V, C]) of one part, got {space}"
+            ))),
+        }
+    }
+
+    /// Bytes of one view.
+    pub fn len(&self) -> usize {
+        self.view * self.view * self.channels
+    }
+
+    /// Whether a view has no byte.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Converts a batch of stacked grid observations `[B, k, V, V, C]` (u8, `[x][y][channel]` as
+/// MiniGrid encodes them, `C` = 3 there) into a `[B, C k, V, V]` float tensor: frame-major
+/// channels, each value times `scale`. The floats are written once, straight into the buffer
+/// the tensor owns.
 pub fn grid_batch(
     obs: &[u8],
     batch: usize,
     frames: usize,
     view: usize,
+    channels: usize,
     scale: f32,
     device: &Device,
 ) -> Tensor<4> {
     let cell = view * view;
-    let frame = cell * 3;
+    let frame = cell * channels;
     debug_assert_eq!(obs.len(), batch * frames * frame);
     let mut values = vec![0.0f32; obs.len()];
     for b in 0..batch {
@@ -63,14 +115,14 @@ pub fn grid_batch(
             let src = &obs[(b * frames + f) * frame..][..frame];
             let dst = &mut values[(b * frames + f) * frame..][..frame];
             // [x][y][c] -> [c][x][y]
-            for (i, px) in src.chunks_exact(3).enumerate() {
-                for c in 0..3 {
-                    dst[c * cell + i] = f32::from(px[c]) * scale;
+            for (i, px) in src.chunks_exact(channels).enumerate() {
+                for (c, &v) in px.iter().enumerate() {
+                    dst[c * cell + i] = f32::from(v) * scale;
                 }
             }
         }
     }
-    let data = TensorData::new(values, [batch, frames * 3, view, view]);
+    let data = TensorData::new(values, [batch, frames * channels, view, view]);
     Tensor::from_data(data, device)
 }
 

@@ -21,7 +21,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use crate::nn::{
-    grid_batch, LstmCell, LstmState, MinigridConv, MinigridConvConfig, RecurrentConfig,
+    grid_batch, GridView, LstmCell, LstmState, MinigridConv, MinigridConvConfig, RecurrentConfig,
 };
 
 /// The shape of a [`PolicyNet`].
@@ -75,10 +75,11 @@ impl NetworkConfig {
         Ok(())
     }
 
-    /// A freshly initialised network for `view x view x 3` observations and `actions` actions.
-    pub fn init(&self, view: usize, actions: usize, device: &Device) -> PolicyNet {
+    /// A freshly initialised network for `grid` views and `actions` actions.
+    pub fn init(&self, grid: GridView, actions: usize, device: &Device) -> PolicyNet {
         let conv = MinigridConvConfig {
-            view,
+            view: grid.view,
+            channels: grid.channels,
             ..MinigridConvConfig::default()
         };
         let w = self.width;
@@ -91,7 +92,8 @@ impl NetworkConfig {
                 .then(|| RecurrentConfig::new(w, w).init_lstm(device)),
             policy: LinearConfig::new(w, actions).init(device),
             baseline: LinearConfig::new(w, 1).init(device),
-            view,
+            view: grid.view,
+            channels: grid.channels,
             actions,
             width: w,
             input_scale: self.input_scale,
@@ -119,6 +121,7 @@ pub struct PolicyNet {
     policy: Linear,
     baseline: Linear,
     view: usize,
+    channels: usize,
     actions: usize,
     width: usize,
     input_scale: f32,
@@ -133,9 +136,12 @@ impl PolicyNet {
         self.actions
     }
 
-    /// The side of the view.
-    pub fn view(&self) -> usize {
-        self.view
+    /// The views it reads.
+    pub fn grid(&self) -> GridView {
+        GridView {
+            view: self.view,
+            channels: self.channels,
+        }
     }
 
     /// Whether the core is recurrent.
@@ -160,9 +166,15 @@ impl PolicyNet {
     }
 
     fn torso(&self, obs: &[u8], n: usize, device: &Device) -> Tensor<2> {
-        let x = self
-            .conv
-            .forward(grid_batch(obs, n, 1, self.view, self.input_scale, device));
+        let x = self.conv.forward(grid_batch(
+            obs,
+            n,
+            1,
+            self.view,
+            self.channels,
+            self.input_scale,
+            device,
+        ));
         let x = relu(self.fc1.forward(x));
         relu(self.fc2.forward(x))
     }
@@ -240,7 +252,7 @@ mod tests {
                 lstm: true,
                 ..NetworkConfig::default()
             }
-            .init(7, 7, d)
+            .init(GridView::MINIGRID, 7, d)
         });
         let dev = cpu(false);
         let net = net.valid();
@@ -267,5 +279,37 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_network_reads_the_views_its_space_has() {
+        use agir_core::{DType, ObservationSpace};
+        let four = ObservationSpace::new(vec![5, 5, 4], DType::U8);
+        let grid = GridView::of_space(&four, "IMPALA").unwrap();
+        assert_eq!((grid.view, grid.channels, grid.len()), (5, 4, 100));
+        let net = seeded(2, |d| NetworkConfig::default().init(grid, 3, d)).valid();
+        assert_eq!(net.grid(), grid);
+        let dev = cpu(false);
+        let a: Vec<u8> = (0..100).map(|i| (i % 5) as u8).collect();
+        let mut b = a.clone();
+        b[3] = 4; // the fourth channel of cell (0, 0)
+        let logits = |obs: &[u8]| {
+            to_vec(
+                net.step(obs, 1, net.zero_state(1, &dev), &[true], &dev)
+                    .0
+                    .logits,
+            )
+        };
+        assert_eq!(logits(&a).len(), 3);
+        assert_ne!(logits(&a), logits(&b), "every channel reaches the output");
+        // Spaces it cannot read say what it reads.
+        let fetch =
+            ObservationSpace::with_parts(DType::U8, &[("image", &[7, 7, 4]), ("mission", &[10])]);
+        let err = GridView::of_space(&fetch, "IMPALA")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("IMPALA reads square grid views"), "{err}");
+        let text = ObservationSpace::new(vec![3, 64], DType::U32);
+        assert!(GridView::of_space(&text, "PPO").is_err());
     }
 }

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::PpoConfig;
 use crate::metrics::MetricsWriter;
-use crate::nn::{cpu, seeded, to_vec, PolicyNet};
+use crate::nn::{cpu, seeded, to_vec, GridView, PolicyNet};
 use crate::optim::{clip_global_norm, ClipMode, OptimizerConfig, OptimizerKind};
 use crate::progress::Progress;
 use crate::returns::gae;
@@ -138,14 +138,7 @@ where
     let envs = (0..cfg.num_envs as u64)
         .map(|i| make_env(i).map_err(TrainError::env))
         .collect::<Result<Vec<_>, _>>()?;
-    let view = match envs[0].observation_space().shape.as_slice() {
-        [v, w, 3] if v == w => *v,
-        s => {
-            return Err(TrainError::Env(format!(
-                "PPO needs [V, V, 3] grid views, got {s:?}"
-            )))
-        }
-    };
+    let grid = GridView::of_space(&envs[0].observation_space(), "PPO")?;
     let actions_n = match envs[0].action_space() {
         agir_core::ActionSpace::Discrete { n } => n as usize,
         s => {
@@ -155,7 +148,7 @@ where
         }
     };
     let mut actor = Actor::new(envs, 0, 0, cfg.seed, 0)?;
-    let mut net = seeded(cfg.seed, |d| cfg.network.init(view, actions_n, d));
+    let mut net = seeded(cfg.seed, |d| cfg.network.init(grid, actions_n, d));
     let mut optim = OptimizerConfig {
         kind: OptimizerKind::Adam,
         eps: 1e-5,
@@ -164,7 +157,7 @@ where
     .build(0.0, ClipMode::Global);
     let mut intrinsic = cfg
         .intrinsic
-        .build(actions_n, view, splitmix64(cfg.seed ^ 0x1A7))?;
+        .build(actions_n, grid, splitmix64(cfg.seed ^ 0x1A7))?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix64(cfg.seed ^ 0x9905));
     let run_dir = opts.run_dir;
     let checkpoint = run_dir.map(|d| d.join("checkpoint"));
@@ -239,7 +232,7 @@ where
             ..PpoStats::default()
         };
         if let Some(m) = intrinsic.as_mut() {
-            bonus = score_intrinsic(m.as_mut(), &unrolls, view)?.0;
+            bonus = score_intrinsic(m.as_mut(), &unrolls, grid)?.0;
             stats.intrinsic = bonus.iter().sum::<f32>() / bonus.len() as f32;
         }
         let beta = cfg.intrinsic.coef();
@@ -432,15 +425,15 @@ where
 pub const POLICY_FILE: &str = "policy.bpk";
 
 /// The policy a PPO run saved in `checkpoint` (the run's `checkpoint/` directory), for
-/// `view x view x 3` observations and `actions` actions.
+/// `grid` views and `actions` actions.
 pub fn load_policy(
     cfg: &PpoConfig,
     checkpoint: &Path,
-    view: usize,
+    grid: GridView,
     actions: usize,
 ) -> Result<PolicyNet, TrainError> {
     crate::checkpoint::verify_dir(checkpoint)?;
-    let net = cfg.network.init(view, actions, &cpu(false));
+    let net = cfg.network.init(grid, actions, &cpu(false));
     Ok(crate::checkpoint::load_record(
         net,
         checkpoint,
