@@ -183,6 +183,12 @@ enum Experiment {
         /// the experiment trains. Give the options the experiment was started with.
         #[arg(long)]
         status: bool,
+        /// Copy the record of every finished run (config.toml, metrics.csv,
+        /// exploration.json; not the checkpoint) to DIR/METHOD/seedS and exit: a few kB per
+        /// run to keep beside the results. An experiment directory holding archived runs
+        /// reads them back instead of training them.
+        #[arg(long, value_name = "DIR", conflicts_with = "status")]
+        archive: Option<std::path::PathBuf>,
     },
     /// HIGhER on FetchAttr (thesis Fig. 4.3-4.6): goal-conditioned DQN with each relabelling
     /// method, the same seeds; runs resume from their checkpoints when the command is run
@@ -343,10 +349,12 @@ fn experiment_of(e: Experiment, command: String) -> commands::repro::Request {
             rewardless,
             sets,
             status,
+            archive,
         } => commands::repro::Request::Dowham {
             methods,
             jobs: common.jobs,
             status,
+            archive,
             exp: agir_lab::experiments::dowham::Dowham {
                 env,
                 methods: Vec::new(),

@@ -483,6 +483,59 @@ fn repro_dowham_runs_resumes_and_feeds_the_exploration_analyses() {
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("holds a different run"), "{err}");
 
+    // The finished runs' records archive without their checkpoints, and an experiment
+    // directory of archived runs reads them back: the same summary, nothing retrained.
+    let kept = tmp("repro-dowham-archive");
+    let _ = std::fs::remove_dir_all(&kept);
+    let mut archive = args.clone();
+    archive.extend(["--archive", kept.to_str().unwrap()]);
+    let a = agir(&archive);
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    assert!(
+        stdout(&a).contains("count seed 0: archived to"),
+        "{}",
+        stdout(&a)
+    );
+    for m in ["dowham", "count"] {
+        let d = kept.join(m).join("seed0");
+        for f in [
+            "config.toml",
+            "metrics.csv",
+            "exploration.json",
+            "archived.json",
+        ] {
+            assert!(d.join(f).is_file(), "{m}: {f}");
+        }
+        assert!(!d.join("checkpoint").exists(), "{m}: no checkpoint kept");
+    }
+    let mut from_archive = args.clone();
+    let at = from_archive.iter().position(|a| *a == "--out").unwrap();
+    from_archive[at + 1] = kept.to_str().unwrap();
+    let back = agir(&from_archive);
+    assert!(
+        back.status.success(),
+        "{}",
+        String::from_utf8_lossy(&back.stderr)
+    );
+    assert!(String::from_utf8_lossy(&back.stderr).contains("archived run"));
+    let summary3: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(kept.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["methods"], summary3["methods"]);
+    assert!(!kept
+        .join("dowham")
+        .join("seed0")
+        .join("checkpoint")
+        .exists());
+    // Without a checkpoint an archived run cannot be extended; it says so.
+    let mut longer = from_archive.clone();
+    let f = longer.iter().position(|a| *a == "--frames").unwrap();
+    longer[f + 1] = "6400";
+    let refused = agir(&longer);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("archived run of 3200 frames"), "{err}");
+    let _ = std::fs::remove_dir_all(&kept);
+
     // An analysis never writes into a run or an experiment directory.
     let run = out.join("dowham").join("seed0");
     let record = std::fs::read(run.join("exploration.json")).unwrap();

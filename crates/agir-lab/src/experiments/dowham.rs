@@ -7,6 +7,11 @@
 //! only re-read, and a larger `--frames` extends the runs (the learning rate follows its own
 //! horizon, `lr_decay_frames`, so an extended run is the run a longer budget would have made).
 //! The summary and the figure are computed from the runs' `metrics.csv` and `exploration.json`.
+//!
+//! `--archive DIR` copies those records of every finished run, with its config and without its
+//! checkpoint, to `DIR/METHOD/seedS` (marked by `archived.json`): a directory small enough to
+//! keep beside the results it backs. An experiment directory holding archived runs reads them
+//! back as finished runs (an archived run cannot be extended: it has no checkpoint).
 
 use std::path::{Path, PathBuf};
 
@@ -58,6 +63,24 @@ pub const PAPER_FRAMES: [(&str, u64); 5] = [
     ("MiniGrid-KeyCorridorS4R3-v0", 30_000_000),
     ("MiniGrid-ObstructedMaze-2Dlh-v0", 40_000_000),
 ];
+
+/// The file that marks a run directory as an archived record ([`Dowham::archive`]).
+pub const ARCHIVED_FILE: &str = "archived.json";
+
+/// The files of a run an archive keeps: what the summary, the figure and the same-config check
+/// read.
+pub const ARCHIVED_PARTS: [&str; 3] = ["config.toml", "metrics.csv", "exploration.json"];
+
+/// What `archived.json` says.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct Archived {
+    /// Frames the run trained.
+    frames: u64,
+    /// The files kept.
+    kept: Vec<String>,
+    /// Why there is no checkpoint.
+    note: String,
+}
 
 /// What `agir repro dowham` was asked for.
 #[derive(Clone, Debug)]
@@ -121,6 +144,61 @@ impl Dowham {
             })
             .collect();
         Ok(super::status::report(&self.out, &status))
+    }
+
+    /// Copies the record of every finished run ([`ARCHIVED_PARTS`], not the checkpoint) to
+    /// `dest/METHOD/seedS`, each file atomically, with [`ARCHIVED_FILE`]; runs not finished are
+    /// left out. Trains nothing and writes nothing in the experiment's own directory. One line
+    /// per run.
+    pub fn archive(&self, dest: &Path) -> Result<Vec<String>, LabError> {
+        let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => a == b,
+        };
+        if same(dest, &self.out) {
+            return Err(LabError::Config(format!(
+                "--archive {}: that is the experiment's own directory; give another one",
+                dest.display()
+            )));
+        }
+        let mut lines = Vec::new();
+        for r in self.runs()? {
+            let key = self.method_key(r.method);
+            let st = super::status::RunStatus::read(&key, r.seed, &r.dir, r.config.total_frames);
+            if !st.done() {
+                lines.push(format!(
+                    "{key} seed {}: not finished ({} of {} frames), not archived",
+                    r.seed, st.frames, r.config.total_frames
+                ));
+                continue;
+            }
+            let to = dest.join(&key).join(format!("seed{}", r.seed));
+            std::fs::create_dir_all(&to).map_err(|e| LabError::io(&to, e))?;
+            for part in ARCHIVED_PARTS {
+                let from = r.dir.join(part);
+                let bytes = std::fs::read(&from).map_err(|e| LabError::io(&from, e))?;
+                crate::run_dir::write_atomic(&to.join(part), &bytes)?;
+            }
+            let record = Archived {
+                frames: st.frames,
+                kept: ARCHIVED_PARTS.map(String::from).to_vec(),
+                note: format!(
+                    "archived from {} by `agir repro dowham --archive`; the checkpoint was not \
+                     kept, so the run is read back, not resumed or extended",
+                    r.dir.display()
+                ),
+            };
+            let json = serde_json::to_value(&record)
+                .map_err(|e| LabError::Run(format!("archived.json: {e}")))?;
+            crate::run_dir::write_json(&to.join(ARCHIVED_FILE), &json)?;
+            lines.push(format!(
+                "{key} seed {}: archived to {} ({} frames)",
+                r.seed,
+                to.display(),
+                st.frames
+            ));
+        }
+        Ok(lines)
     }
 
     /// The config of one run.
@@ -272,6 +350,25 @@ impl Experiment for Dowham {
     }
 
     fn train(&self, run: &RunSpec<ImpalaConfig>) -> Result<RunResult, LabError> {
+        if run.dir.join(ARCHIVED_FILE).exists() && !run.dir.join("checkpoint").exists() {
+            let key = self.method_key(run.method);
+            let st =
+                super::status::RunStatus::read(&key, run.seed, &run.dir, run.config.total_frames);
+            if !st.done() {
+                return Err(LabError::RunDir(format!(
+                    "{}: an archived run of {} frames, without its checkpoint, cannot continue \
+                     to {}: remove the directory to train it again",
+                    run.dir.display(),
+                    st.frames,
+                    run.config.total_frames
+                )));
+            }
+            eprintln!(
+                "{key} seed {}: archived run ({} frames, no checkpoint), read back",
+                run.seed, st.frames
+            );
+            return read_run(&run.dir);
+        }
         let opts = RunOptions {
             run_dir: Some(&run.dir),
             progress: ProgressMode::Plain,

@@ -32,6 +32,8 @@ pub enum Request {
         jobs: usize,
         /// `--status`: report progress instead of training.
         status: bool,
+        /// `--archive DIR`: copy the finished runs' records there instead of training.
+        archive: Option<std::path::PathBuf>,
     },
 }
 
@@ -60,9 +62,12 @@ pub fn run(req: Request) -> Result<ExitCode> {
             methods,
             jobs,
             status,
+            archive,
         } => {
             exp.methods = experiments::dowham::parse_methods(&methods)?;
-            if status {
+            if let Some(dest) = archive {
+                exp.archive(&dest)?
+            } else if status {
                 exp.status()?
             } else {
                 experiments::run(&exp, jobs)?
