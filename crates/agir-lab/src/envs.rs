@@ -192,6 +192,9 @@ pub fn fetch_attr_env(
     agir_envs::registry::fetch_attr(entry.id, &params).map_err(|e| LabError::Config(e.to_string()))
 }
 
+/// Held-out goals a `higher` run's generator is scored on after every round.
+pub const HELDOUT_PROBE_PAIRS: usize = 300;
+
 /// Trains (or resumes) a HIGhER run into `opts.run_dir` (prepared and locked by the caller):
 /// training episodes on `cfg.train_split`, the final evaluation on the training and the
 /// held-out objects.
@@ -203,11 +206,23 @@ pub fn train_higher(
     let mut env = fetch_attr_env(cfg, &cfg.train_split)?;
     let mut train_eval = fetch_attr_env(cfg, "train")?;
     let mut test_eval = fetch_attr_env(cfg, "test")?;
-    Ok(agir_learn::higher::train(
+    // The learnt generator is scored on held-out goals after every round (Fig. 4.6, right).
+    let probe = match cfg.method()? {
+        agir_learn::higher::relabel::Method::Higher => {
+            Some(crate::experiments::higher_generator::heldout_probe(
+                fetch_attr_env(cfg, "test")?,
+                HELDOUT_PROBE_PAIRS,
+                cfg.seed,
+            )?)
+        }
+        _ => None,
+    };
+    Ok(agir_learn::higher::train_probed(
         cfg,
         &mut env,
         &mut train_eval,
         &mut test_eval,
+        probe,
         opts,
     )?)
 }

@@ -1,9 +1,14 @@
 //! HIGhER's training loop on FetchAttr: what each method stores, the generator's schedule,
 //! resume equal to an uninterrupted run, and bad configs.
 
+use agir_core::{Env, EnvExt, HindsightGoals};
 use agir_grid::envs::fetch_attr::Split;
+use agir_grid::envs::fetch_attr::VOCABULARY;
 use agir_grid::envs::{FetchAttr, FetchAttrConfig};
-use agir_learn::higher::{train, HigherConfig, RunOptions, TrainOutcome};
+use agir_learn::higher::generator_schedule::PositivePair;
+use agir_learn::higher::{
+    train, train_probed, HigherConfig, LanguageProbe, RunOptions, TrainOutcome,
+};
 
 fn room(split: Split) -> FetchAttr {
     FetchAttr::new(FetchAttrConfig {
@@ -37,6 +42,43 @@ fn scratch(name: &str) -> std::path::PathBuf {
 fn run(cfg: &HigherConfig, opts: RunOptions<'_>) -> TrainOutcome {
     let (mut env, mut a, mut b) = (room(Split::Train), room(Split::Train), room(Split::Test));
     train(cfg, &mut env, &mut a, &mut b, opts).unwrap()
+}
+
+/// A probe of held-out goals: rooms of the test split, the view facing each room's target
+/// and its instruction (as agir-lab's scripted collector builds them).
+fn probe() -> LanguageProbe {
+    let mut env = room(Split::Test);
+    let image = env.observation_space().part("image").unwrap().clone();
+    let mission = env.observation_space().part("mission").unwrap().clone();
+    let mut pairs = Vec::new();
+    let mut seed = 0;
+    while pairs.len() < 12 {
+        let mut obs = env.reset_owned(seed);
+        seed += 1;
+        let target = env.target();
+        let Some((cell, _)) = env.objects().find(|(_, o)| *o == target) else {
+            continue;
+        };
+        let Some(plan) = env.plan_to_face(cell) else {
+            continue;
+        };
+        if plan.iter().any(|a| env.step(a, &mut obs).unwrap().done()) {
+            continue;
+        }
+        let view = image.of(&obs).to_vec();
+        let goal = env.instructed_goal();
+        let sentence = mission.of(&obs).to_vec();
+        pairs.push(PositivePair {
+            view,
+            sentence,
+            words: env.attribute_tokens(goal),
+        });
+    }
+    LanguageProbe {
+        pairs,
+        vocabulary: VOCABULARY.iter().map(|w| (*w).to_string()).collect(),
+        attributes: VOCABULARY[7..25].iter().map(|w| (*w).to_string()).collect(),
+    }
 }
 
 #[test]
@@ -77,6 +119,43 @@ fn the_generator_trains_at_its_schedule_and_relabels_once_switched_on() {
         last.composition[2] > 0.0,
         "its sentences relabel: {:?}",
         last.composition
+    );
+    // A probe of held-out goals scores the generator after every round, and only reads it:
+    // the run is the same with it.
+    let (mut env, mut a, mut b) = (room(Split::Train), room(Split::Train), room(Split::Test));
+    let probed = train_probed(
+        &cfg,
+        &mut env,
+        &mut a,
+        &mut b,
+        Some(probe()),
+        RunOptions::default(),
+    )
+    .unwrap();
+    let h = probed
+        .curve
+        .last()
+        .unwrap()
+        .heldout
+        .expect("scored once trained");
+    assert!((0.0..=1.0).contains(&h.accuracy), "{h:?}");
+    assert!((0.0..=4.0).contains(&h.correct_attributes), "{h:?}");
+    assert!(
+        h.irrelevant_words >= 0.0 && h.repeated_attributes >= 0.0,
+        "{h:?}"
+    );
+    let strip = |o: &TrainOutcome| {
+        let mut o = o.clone();
+        o.sps = 0.0;
+        for p in &mut o.curve {
+            p.heldout = None;
+        }
+        o
+    };
+    assert_eq!(strip(&probed), strip(&o));
+    assert!(
+        o.curve.iter().all(|p| p.heldout.is_none()),
+        "no probe, no scores"
     );
     // Before the switch-on nothing is relabelled: a run that never gets there has none.
     let mut late = small("higher", 400);

@@ -266,6 +266,25 @@ impl Experiment for Higher {
                     &per(&|o| last(o).generator_accuracy.unwrap_or(0.0)),
                 )?;
             }
+            if of
+                .iter()
+                .any(|o| o.curve.iter().any(|p| p.heldout.is_some()))
+            {
+                type Score = fn(&agir_learn::higher::LanguageScores) -> f64;
+                let scores: [(&str, Score); 4] = [
+                    ("generator_heldout_accuracy", |h| h.accuracy),
+                    ("generator_correct_attributes", |h| h.correct_attributes),
+                    ("generator_irrelevant_words", |h| h.irrelevant_words),
+                    ("generator_repeated_attributes", |h| h.repeated_attributes),
+                ];
+                for (name, f) in scores {
+                    summary.insert_per_seed(
+                        &key,
+                        name,
+                        &per(&|o| last(o).heldout.as_ref().map_or(0.0, f)),
+                    )?;
+                }
+            }
             for (i, part) in ["positive", "negative", "relabelled", "timeout"]
                 .iter()
                 .enumerate()
@@ -328,7 +347,8 @@ fn series(
 
 /// The thesis' figures that the methods run allow: fig-4.4 (success and, with `higher`, the
 /// generator's accuracy and its switch-on), fig-4.3 (the noisy-HER sweep), fig-4.5 (the
-/// switch-on variants) and fig-4.6 (the replay's composition under `higher`).
+/// switch-on variants) and fig-4.6 (the replay's composition under `higher`; right, its
+/// generator's correct attributes, irrelevant words and repeated attributes on held-out goals).
 fn figures(
     methods: &[String],
     runs: &[(RunSpec<HigherConfig>, TrainOutcome)],
@@ -421,17 +441,45 @@ fn figures(
                 })
             })
             .collect();
+        let mut panels = vec![Panel::curves(
+            "Replay composition under HIGhER (Fig. 4.6)",
+            "environment steps",
+            "share of transitions",
+            s,
+        )
+        .with_y_range(0.0, 1.0)];
+        // Right: the generator's sentences on held-out goals, once it is trained.
+        if of(m)
+            .iter()
+            .any(|o| o.curve.iter().any(|p| p.heldout.is_some()))
+        {
+            type Score = fn(&agir_learn::higher::LanguageScores) -> f64;
+            let scores: [(&str, Score); 3] = [
+                ("correct attributes", |h| h.correct_attributes),
+                ("irrelevant words", |h| h.irrelevant_words),
+                ("repeated attributes", |h| h.repeated_attributes),
+            ];
+            let s = scores
+                .iter()
+                .enumerate()
+                .map(|(i, (label, f))| {
+                    series(label, &of(m), &grid, Colour::palette(i), &|p| {
+                        p.heldout.as_ref().map(f)
+                    })
+                })
+                .collect();
+            panels.push(
+                Panel::curves(
+                    "Generator on held-out goals (Fig. 4.6, right)",
+                    "environment steps",
+                    "words per sentence",
+                    s,
+                )
+                .with_y_range(0.0, 4.0),
+            );
+        }
         let path = out.join("fig-4.6.png");
-        plot::panels(
-            &path,
-            &[Panel::curves(
-                "Replay composition under HIGhER (Fig. 4.6)",
-                "environment steps",
-                "share of transitions",
-                s,
-            )
-            .with_y_range(0.0, 1.0)],
-        )?;
+        plot::panels(&path, &panels)?;
         written.push(path);
     }
     Ok(written)

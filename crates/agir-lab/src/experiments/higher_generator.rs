@@ -17,7 +17,8 @@ use agir_grid::envs::{FetchAttr, FetchAttrConfig, FetchObject};
 use agir_learn::higher::generator::{
     train_generator, views_tensor, GeneratorConfig, GeneratorTraining, Pair,
 };
-use agir_learn::higher::language;
+use agir_learn::higher::generator_schedule::PositivePair;
+use agir_learn::higher::{language, LanguageProbe};
 use agir_learn::nn::cpu;
 use rand::{Rng, SeedableRng};
 
@@ -50,11 +51,43 @@ struct Sample {
 
 /// Pairs from `count` scripted episodes of a room of `split`, seeded by `seed` and `stream`.
 fn collect(split: Split, count: usize, seed: u64, stream: u64) -> Result<Vec<Sample>, LabError> {
-    let mut env = FetchAttr::new(FetchAttrConfig {
+    let env = FetchAttr::new(FetchAttrConfig {
         split,
         ..FetchAttrConfig::default()
     })
     .map_err(|e| LabError::Config(e.to_string()))?;
+    collect_in(env, count, seed, stream)
+}
+
+/// A probe of `count` goals for the generator of a HIGhER run: scripted pickups in `env` (the
+/// run's room on its held-out split), each view with its instruction and its object's four
+/// attribute tokens, and the words to score sentences with.
+pub fn heldout_probe(env: FetchAttr, count: usize, seed: u64) -> Result<LanguageProbe, LabError> {
+    let pairs = collect_in(env, count, seed, 3)?
+        .into_iter()
+        .map(|s| PositivePair {
+            view: s.pair.view,
+            sentence: s.pair.sentence.iter().map(|&t| t as u8).collect(),
+            words: attribute_tokens(s.object).map(|t| t as u8),
+        })
+        .collect();
+    Ok(LanguageProbe {
+        pairs,
+        vocabulary: VOCABULARY.iter().map(|w| (*w).to_string()).collect(),
+        attributes: attribute_vocabulary()
+            .iter()
+            .map(|w| (*w).to_string())
+            .collect(),
+    })
+}
+
+/// Pairs from `count` scripted episodes of `env`, seeded by `seed` and `stream`.
+fn collect_in(
+    mut env: FetchAttr,
+    count: usize,
+    seed: u64,
+    stream: u64,
+) -> Result<Vec<Sample>, LabError> {
     let image = env
         .observation_space()
         .part("image")

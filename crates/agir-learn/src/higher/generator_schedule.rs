@@ -37,6 +37,71 @@ struct State {
     pairs: Vec<PositivePair>,
     rounds: u64,
     accuracy: Option<f64>,
+    /// The last round's scores on the probe's held-out goals (none without a probe).
+    #[serde(default)]
+    heldout: Option<LanguageScores>,
+}
+
+/// Held-out goals the generator is scored on after every training round (thesis Fig. 4.6,
+/// right): the final views of pickups of objects the training episodes never hold, with their
+/// instructions, and the words to score sentences with.
+#[derive(Clone, Debug, Default)]
+pub struct LanguageProbe {
+    /// The pairs (their `words` are the goal's four attribute tokens).
+    pub pairs: Vec<PositivePair>,
+    /// The word of each token id of the instruction vocabulary.
+    pub vocabulary: Vec<String>,
+    /// Every attribute word (colours, shades, sizes, types): what irrelevant words and
+    /// repeated attributes count.
+    pub attributes: Vec<String>,
+}
+
+/// The generator's greedy sentences on a probe's pairs, mean per sentence (thesis 4.6.5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LanguageScores {
+    /// Share of sentences naming all four attributes of their goal.
+    pub accuracy: f64,
+    /// Attributes of the goal the sentence names (0 to 4).
+    pub correct_attributes: f64,
+    /// Attribute words that do not describe the goal.
+    pub irrelevant_words: f64,
+    /// Attribute words said more than once.
+    pub repeated_attributes: f64,
+}
+
+impl LanguageProbe {
+    /// Scores `net`'s greedy sentences on the probe's pairs (`None` without pairs).
+    fn score(&self, net: &InstructionGenerator, cfg: &GeneratorConfig) -> Option<LanguageScores> {
+        if self.pairs.is_empty() {
+            return None;
+        }
+        use super::language;
+        let device = crate::nn::cpu(false);
+        let word = |t: u32| self.vocabulary.get(t as usize).map_or("?", String::as_str);
+        let attributes: Vec<&str> = self.attributes.iter().map(String::as_str).collect();
+        let mut sums = [0.0f64; 4];
+        for chunk in self.pairs.chunks(256) {
+            let views: Vec<&[u8]> = chunk.iter().map(|p| p.view.as_slice()).collect();
+            let out = net.generate(views_tensor(&views, cfg.channels, cfg.view, &device));
+            for (p, words) in chunk.iter().zip(&out) {
+                let sentence: Vec<&str> = words.iter().map(|&t| word(t)).collect();
+                let target: Vec<&str> = p.words.iter().map(|&t| word(u32::from(t))).collect();
+                // Accuracy as the validation's: every attribute word somewhere in the sentence.
+                let named = p.words.iter().all(|&t| words.contains(&u32::from(t)));
+                sums[0] += f64::from(u8::from(named));
+                sums[1] += language::attribute_fidelity(&sentence, &target) as f64;
+                sums[2] += language::irrelevant_words(&sentence, &target, &attributes) as f64;
+                sums[3] += language::repeated_attributes(&sentence, &attributes) as f64;
+            }
+        }
+        let n = self.pairs.len() as f64;
+        Some(LanguageScores {
+            accuracy: sums[0] / n,
+            correct_attributes: sums[1] / n,
+            irrelevant_words: sums[2] / n,
+            repeated_attributes: sums[3] / n,
+        })
+    }
 }
 
 /// The learnt generator of a `higher` run.
@@ -47,6 +112,7 @@ pub struct LearntGenerator {
     net: InstructionGenerator,
     optim: ModuleOptimizer,
     state: State,
+    probe: LanguageProbe,
 }
 
 fn adam() -> ModuleOptimizer {
@@ -85,7 +151,19 @@ impl LearntGenerator {
             net,
             optim: adam(),
             state: State::default(),
+            probe: LanguageProbe::default(),
         })
+    }
+
+    /// Scores the generator on `probe`'s held-out goals after every round from now on.
+    pub fn set_probe(&mut self, probe: LanguageProbe) {
+        self.probe = probe;
+    }
+
+    /// The last round's scores on the probe's held-out goals (`None` before the first round
+    /// or without a probe).
+    pub fn heldout(&self) -> Option<LanguageScores> {
+        self.state.heldout
     }
 
     /// Positive pairs collected.
@@ -192,6 +270,7 @@ impl LearntGenerator {
         } else {
             accuracy(&self.net.valid(), &cfg, val)
         });
+        self.state.heldout = self.probe.score(&self.net.valid(), &cfg);
         Ok(())
     }
 

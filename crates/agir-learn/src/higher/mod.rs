@@ -16,4 +16,7 @@ pub mod train;
 
 pub use agent::{GoalDqn, GoalLayout};
 pub use config::{GeneratorSchedule, HigherConfig};
-pub use train::{train, CurvePoint, Origin, RunOptions, TrainOutcome, COLUMNS, OUTCOME};
+pub use generator_schedule::{LanguageProbe, LanguageScores};
+pub use train::{
+    train, train_probed, CurvePoint, Origin, RunOptions, TrainOutcome, COLUMNS, OUTCOME,
+};

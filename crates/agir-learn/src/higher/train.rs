@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::agent::{GoalDqn, GoalLayout};
 use super::config::HigherConfig;
-use super::generator_schedule::LearntGenerator;
+use super::generator_schedule::{LanguageProbe, LanguageScores, LearntGenerator};
 use super::relabel::{
     relabel, relabelled_rewards, shared_attribute_reward, Ending, Method, Relabel,
 };
@@ -30,7 +30,7 @@ use crate::progress::Progress;
 use crate::TrainError;
 
 /// The metric columns of a HIGhER run, in file order.
-pub const COLUMNS: [&str; 15] = [
+pub const COLUMNS: [&str; 19] = [
     "global_step",
     "frames",
     "charts/success_rate",
@@ -42,6 +42,10 @@ pub const COLUMNS: [&str; 15] = [
     "generator/accuracy",
     "generator/pairs",
     "generator/active",
+    "generator/heldout_accuracy",
+    "generator/correct_attributes",
+    "generator/irrelevant_words",
+    "generator/repeated_attributes",
     "replay/positive",
     "replay/negative",
     "replay/relabelled",
@@ -75,6 +79,9 @@ pub struct CurvePoint {
     pub pairs: usize,
     /// Whether the generator's sentences were being used.
     pub generator_active: bool,
+    /// The generator's last scores on held-out goals (`higher` with a probe, once trained).
+    #[serde(default)]
+    pub heldout: Option<LanguageScores>,
     /// Shares of the replay's transitions by origin: positive, negative, relabelled, time-out.
     pub composition: [f64; 4],
 }
@@ -171,6 +178,21 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
     test_eval: &mut E,
     opts: RunOptions<'_>,
 ) -> Result<TrainOutcome, TrainError> {
+    train_probed(cfg, env, train_eval, test_eval, None, opts)
+}
+
+/// [`train`], the learnt generator (`higher`) also scored on `probe`'s held-out goals after
+/// every training round (logged as `generator/heldout_accuracy`, `correct_attributes`,
+/// `irrelevant_words`, `repeated_attributes`: thesis Fig. 4.6, right). The probe only reads
+/// the generator: the run is the same with or without it.
+pub fn train_probed<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
+    cfg: &HigherConfig,
+    env: &mut E,
+    train_eval: &mut E,
+    test_eval: &mut E,
+    probe: Option<LanguageProbe>,
+    opts: RunOptions<'_>,
+) -> Result<TrainOutcome, TrainError> {
     cfg.validate()?;
     let method = cfg.method()?;
     let actions = match env.action_space() {
@@ -193,6 +215,9 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
             )
         })
         .transpose()?;
+    if let (Some(g), Some(p)) = (generator.as_mut(), probe) {
+        g.set_probe(p);
+    }
     let checkpoint_dir = opts.run_dir.map(|d| d.join("checkpoint"));
     let resumed: Option<LoopState> = match (&checkpoint_dir, opts.resume) {
         (Some(c), true) if c.join("loop.json").exists() => {
@@ -358,6 +383,7 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
                 generator_accuracy: generator.as_ref().and_then(LearntGenerator::accuracy),
                 pairs: generator.as_ref().map_or(0, LearntGenerator::pairs),
                 generator_active: generator.as_ref().is_some_and(LearntGenerator::active),
+                heldout: generator.as_ref().and_then(LearntGenerator::heldout),
                 composition: counts.map(|c| c as f64 / total),
             };
             curve.push(point);
@@ -383,6 +409,22 @@ pub fn train<E: Env<Obs = u8, Action = u32> + HindsightGoals>(
                     .set(
                         "generator/active",
                         f64::from(u8::from(point.generator_active)),
+                    )
+                    .set_opt(
+                        "generator/heldout_accuracy",
+                        point.heldout.map(|h| h.accuracy),
+                    )
+                    .set_opt(
+                        "generator/correct_attributes",
+                        point.heldout.map(|h| h.correct_attributes),
+                    )
+                    .set_opt(
+                        "generator/irrelevant_words",
+                        point.heldout.map(|h| h.irrelevant_words),
+                    )
+                    .set_opt(
+                        "generator/repeated_attributes",
+                        point.heldout.map(|h| h.repeated_attributes),
                     )
                     .set("replay/positive", c[0])
                     .set("replay/negative", c[1])
