@@ -270,14 +270,7 @@ impl Experiment for Higher {
                 .iter()
                 .any(|o| o.curve.iter().any(|p| p.heldout.is_some()))
             {
-                type Score = fn(&agir_learn::higher::LanguageScores) -> f64;
-                let scores: [(&str, Score); 4] = [
-                    ("generator_heldout_accuracy", |h| h.accuracy),
-                    ("generator_correct_attributes", |h| h.correct_attributes),
-                    ("generator_irrelevant_words", |h| h.irrelevant_words),
-                    ("generator_repeated_attributes", |h| h.repeated_attributes),
-                ];
-                for (name, f) in scores {
+                for (name, _, f) in LANGUAGE_SCORES {
                     summary.insert_per_seed(
                         &key,
                         name,
@@ -344,6 +337,25 @@ fn series(
     }
     Series::from_seeds(label, &runs, grid, colour)
 }
+
+/// A reading of the generator's held-out scores.
+type Score = fn(&agir_learn::higher::LanguageScores) -> f64;
+
+/// The generator's held-out scores: summary metric, figure label, value.
+const LANGUAGE_SCORES: [(&str, &str, Score); 4] = [
+    ("generator_heldout_accuracy", "accuracy", |h| h.accuracy),
+    ("generator_correct_attributes", "correct attributes", |h| {
+        h.correct_attributes
+    }),
+    ("generator_irrelevant_words", "irrelevant words", |h| {
+        h.irrelevant_words
+    }),
+    (
+        "generator_repeated_attributes",
+        "repeated attributes",
+        |h| h.repeated_attributes,
+    ),
+];
 
 /// The thesis' figures that the methods run allow: fig-4.4 (success and, with `higher`, the
 /// generator's accuracy and its switch-on), fig-4.3 (the noisy-HER sweep), fig-4.5 (the
@@ -453,16 +465,10 @@ fn figures(
             .iter()
             .any(|o| o.curve.iter().any(|p| p.heldout.is_some()))
         {
-            type Score = fn(&agir_learn::higher::LanguageScores) -> f64;
-            let scores: [(&str, Score); 3] = [
-                ("correct attributes", |h| h.correct_attributes),
-                ("irrelevant words", |h| h.irrelevant_words),
-                ("repeated attributes", |h| h.repeated_attributes),
-            ];
-            let s = scores
+            let s = LANGUAGE_SCORES[1..]
                 .iter()
                 .enumerate()
-                .map(|(i, (label, f))| {
+                .map(|(i, (_, label, f))| {
                     series(label, &of(m), &grid, Colour::palette(i), &|p| {
                         p.heldout.as_ref().map(f)
                     })
